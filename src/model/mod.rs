@@ -11,6 +11,7 @@ pub mod forward_backward;
 pub mod gaussian;
 pub mod grammar;
 pub mod hmm;
+pub mod label_edit;
 pub mod labels;
 mod logtrans;
 pub mod network;

@@ -6,6 +6,7 @@
 use std::path::PathBuf;
 
 use super::timeline::TimeView;
+use crate::model::label_edit::LabelEdit;
 
 /// One change requested by the UI.
 #[derive(Debug, Clone, PartialEq)]
@@ -42,4 +43,70 @@ pub enum Command {
     OpenSession(PathBuf),
     /// Close the error window.
     DismissError,
+
+    // Label correction: each becomes one undoable change of the shown
+    // demonstration's reference tier.
+    /// Apply an edit to the reference tier of the shown demonstration.
+    Edit(LabelEdit),
+    /// Relabel the reference segment under the playhead.
+    RelabelAtCursor(String),
+    /// Split the reference segment under the playhead at the playhead.
+    SplitAtCursor,
+    /// Merge the reference segment under the playhead with the next (true) or previous one.
+    MergeAtCursor {
+        /// With the next segment; otherwise with the previous one.
+        next: bool,
+    },
+    /// Delete the reference segment under the playhead.
+    DeleteAtCursor,
+    /// Make the hypothesis the reference of the shown demonstration.
+    AcceptHypothesis,
+    /// Forced-align the shown demonstration's transcription with the session's
+    /// newest model set and make the result its reference.
+    AlignTranscription,
+    /// Undo the last change.
+    Undo,
+    /// Redo the last undone change.
+    Redo,
+    /// Save the session where it was opened from.
+    Save,
+    /// Ask for a folder and save the session there.
+    SaveAsDialog,
+    /// Save the session into this folder and keep working there.
+    SaveAs(PathBuf),
+    /// Apply the edits of the recovery file that was found.
+    RestoreRecovery,
+    /// Throw the recovery file's edits away.
+    DiscardRecovery,
+    /// The window is being closed (asks first when there are unsaved changes).
+    RequestClose,
+    /// The answer to "save the changes first?".
+    Resolve(Resolution),
+
+    // Errors and selections.
+    /// Show or hide the error inspector.
+    ToggleInspector,
+    /// Jump to an error of the inspector's list (its index in [`crate::ui::inspector::all_errors`]).
+    ShowError(usize),
+    /// Jump to the next error after the playhead (in this or a later demonstration).
+    NextError,
+    /// Jump to the previous error.
+    PrevError,
+    /// Filter the inspector to one confusion cell (reference, hypothesis), or clear the filter.
+    FilterErrors(Option<(String, String)>),
+    /// Select a span of time (seconds) or clear the selection.
+    Select(Option<(f64, f64)>),
+    /// Loop playback inside the selection, or stop looping.
+    ToggleLoop,
+}
+
+/// The answer to the unsaved-changes question.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Resolution {
+    /// Save, then go on.
+    Save,
+    /// Go on without saving (the edits are dropped).
+    Discard,
+    /// Do not go on.
+    Cancel,
 }

@@ -8,7 +8,7 @@ use anyhow::Context as _;
 
 use crate::data::{Calibration, Demonstration, Session};
 use crate::experiment::pipeline;
-use crate::model::score::{Counts, ErrorRecord};
+use crate::model::score::{Confusion, Counts, ErrorRecord};
 use crate::render::heatmap::{PadReading, PalmarLayout};
 use crate::sim::hand::{HandPose, HandSkeleton};
 
@@ -37,6 +37,8 @@ pub struct LoadedSession {
     pub counts: Vec<Option<Counts>>,
     /// The located errors per demonstration id.
     pub errors: BTreeMap<String, Vec<ErrorRecord>>,
+    /// The confusion matrix of the inspected demonstrations (see [`Self::inspected`]).
+    pub confusion: Confusion,
     calibrations: BTreeMap<String, Calibration>,
 }
 
@@ -65,7 +67,42 @@ impl LoadedSession {
             errors.entry(e.utterance.clone()).or_default().push(e);
         }
         let calibrations = session.users.iter().map(|u| (u.id.clone(), session.calibration_for(&u.id))).collect();
-        Self { dir, session, skeleton, layout, counts, errors, calibrations }
+        let confusion = inspected_confusion(&session);
+        Self { dir, session, skeleton, layout, counts, errors, confusion, calibrations }
+    }
+
+    /// Re-scores the named demonstrations after their labels changed.
+    pub fn rescore(&mut self, ids: &[&str]) {
+        for id in ids {
+            let Some(k) = self.session.demonstrations.iter().position(|d| d.id == *id) else { continue };
+            let d = &self.session.demonstrations[k];
+            self.errors.remove(*id);
+            match &d.hypothesis {
+                Some(h) => {
+                    let eval = pipeline::score(&self.session, &[d], std::slice::from_ref(&h.segments));
+                    self.counts[k] = eval.per_utterance.get(*id).copied();
+                    if !eval.errors.is_empty() {
+                        self.errors.insert(id.to_string(), eval.errors);
+                    }
+                }
+                None => self.counts[k] = None,
+            }
+        }
+        self.confusion = inspected_confusion(&self.session);
+    }
+
+    /// Whether the error inspector lists a demonstration's errors: those of the
+    /// test split, or of every demonstration when the session has no test split.
+    pub fn inspected(&self, id: &str) -> bool {
+        inspected(&self.session, id)
+    }
+
+    /// Recomputes everything derived from the session (after demonstrations
+    /// were added or removed).
+    pub fn rebuild(&mut self) {
+        let profile = self.session.profile.clone();
+        let session = std::mem::replace(&mut self.session, Session::new("", profile));
+        *self = Self::from_session(std::mem::take(&mut self.dir), session);
     }
 
     /// The demonstration's split tag.
@@ -120,4 +157,19 @@ impl LoadedSession {
             })
             .collect()
     }
+}
+
+fn inspected(session: &Session, id: &str) -> bool {
+    session.split.test.is_empty() || session.split.test.iter().any(|t| t == id)
+}
+
+/// The confusion matrix of the inspected demonstrations' stored hypotheses.
+fn inspected_confusion(session: &Session) -> Confusion {
+    let (demos, hyps): (Vec<&Demonstration>, Vec<Vec<crate::model::Segment>>) = session
+        .demonstrations
+        .iter()
+        .filter(|d| inspected(session, &d.id))
+        .filter_map(|d| d.hypothesis.as_ref().map(|h| (d, h.segments.clone())))
+        .unzip();
+    pipeline::score(session, &demos, &hyps).confusion
 }

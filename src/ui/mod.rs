@@ -5,21 +5,30 @@
 //! - [`browser`]: users and demonstrations, train/test tags, error counts;
 //! - [`tactile`]: the pad heatmap; [`hand_view`]: the 3D hand;
 //! - [`timeline`]: the coloured reference and hypothesis tiers, the ruler, the playhead;
-//! - [`playback`]: play/pause, speed, stepping; [`shortcuts`]: every key in one table.
+//! - [`playback`]: play/pause, speed, stepping; [`shortcuts`]: every key in one table;
+//! - [`editing`], [`history`], [`recovery`]: label correction with undo, redo and
+//!   a recovery file; [`inspector`]: the table of recognition errors.
 
 pub mod browser;
 pub mod commands;
+pub mod editing;
 pub mod hand_view;
+pub mod history;
+pub mod inspector;
 pub mod loaded;
 pub mod playback;
+pub mod recovery;
 pub mod shortcuts;
 pub mod tactile;
 pub mod timeline;
 
 use std::path::{Path, PathBuf};
 
-pub use commands::Command;
+pub use commands::{Command, Resolution};
+use editing::{Pending, Status};
 use hand_view::HandView;
+use history::History;
+use inspector::InspectorState;
 use loaded::LoadedSession;
 use playback::Playback;
 use shortcuts::Shortcut;
@@ -63,6 +72,27 @@ pub struct GraspApp {
     show_help: bool,
     error: Option<String>,
     commands: Vec<Command>,
+    /// Undo/redo of the open session's changes.
+    history: History,
+    /// What was done since the last save, for the recovery file.
+    edits: Vec<String>,
+    /// Edits found in a recovery file, offered back.
+    recovery_offer: Option<recovery::Recovery>,
+    /// Why the recovery file could not be written, if it could not.
+    recovery_problem: Option<String>,
+    /// What waits for the answer to "save the changes first?".
+    pending: Option<Pending>,
+    /// Set once the user agreed to close.
+    allow_close: bool,
+    /// The last thing done, or why it was refused.
+    status: Option<Status>,
+    inspector: InspectorState,
+    /// The span the inspector jumped to: demonstration id and frames.
+    highlight: Option<(String, (usize, usize))>,
+    /// The selected span in seconds.
+    selection: Option<(f64, f64)>,
+    /// The context of the last frame (to close the window after a question).
+    ctx: Option<egui::Context>,
 }
 
 impl GraspApp {
@@ -81,6 +111,17 @@ impl GraspApp {
             show_help: false,
             error: None,
             commands: Vec::new(),
+            history: History::new(),
+            edits: Vec::new(),
+            recovery_offer: None,
+            recovery_problem: None,
+            pending: None,
+            allow_close: false,
+            status: None,
+            inspector: InspectorState::default(),
+            highlight: None,
+            selection: None,
+            ctx: Some(cc.egui_ctx.clone()),
         };
         if let Some(dir) = session_dir {
             app.open(dir);
@@ -128,11 +169,40 @@ impl GraspApp {
         self.hand.scene.is_some()
     }
 
+    /// The selected span (seconds), if any.
+    pub fn selection(&self) -> Option<(f64, f64)> {
+        self.selection
+    }
+
+    /// The error inspector's state.
+    pub fn inspector(&self) -> &InspectorState {
+        &self.inspector
+    }
+
+    /// The highlighted error span: demonstration id and frames.
+    pub fn highlight(&self) -> Option<(&str, (usize, usize))> {
+        self.highlight.as_ref().map(|(d, s)| (d.as_str(), *s))
+    }
+
+    /// The status line.
+    pub fn status(&self) -> Option<&Status> {
+        self.status.as_ref()
+    }
+
     fn open(&mut self, dir: &Path) {
         match LoadedSession::open(dir) {
             Ok(l) => {
+                self.shortcuts = shortcuts::table_for(&l.session.inventory);
                 self.loaded = Some(l);
+                self.history = History::new();
+                self.edits.clear();
+                self.recovery_offer = None;
+                self.pending = None;
+                self.highlight = None;
+                self.inspector.current = None;
+                self.inspector.filter = None;
                 self.select(0);
+                self.check_recovery();
             }
             Err(e) => self.error = Some(format!("{e:#}")),
         }
@@ -145,6 +215,45 @@ impl GraspApp {
         self.axis = TimeAxis::new(&d.timestamps, l.session.profile.frame_rate_hz.recip());
         self.playback = Playback { speed: self.playback.speed, ..Playback::default() };
         self.view = TimeView::fit(self.axis.duration());
+        self.selection = None;
+    }
+
+    /// Jumps to error `index` of the inspector's list: its demonstration, its
+    /// first frame, its span highlighted and in view.
+    fn show_error(&mut self, index: usize) {
+        let Some(l) = &self.loaded else { return };
+        let Some(e) = inspector::all_errors(l).get(index).copied() else { return };
+        let (demo, start, span) = (e.demo, e.start_frame(), e.span());
+        let id = l.session.demonstrations[demo].id.clone();
+        if demo != self.selected {
+            self.select(demo);
+        }
+        self.playback.playing = false;
+        self.playback.seek_frame(start as i64, &self.axis);
+        self.inspector.current = Some(index);
+        self.highlight = span.map(|s| (id, s));
+        if let Some((a, b)) = span {
+            let (t0, t1) = (self.axis.frame_start(a), self.axis.frame_end(b));
+            if t0 < self.view.start || t1 > self.view.end() {
+                // Centre the span, keeping the zoom unless the span does not fit.
+                let span_s = self.view.span.max((t1 - t0) * 1.5);
+                let view = TimeView { start: (t0 + t1) / 2.0 - span_s / 2.0, span: span_s };
+                self.view = view.clamped(self.axis.duration());
+            }
+        }
+    }
+
+    /// The index (in the inspector's list) of the next or previous error from the playhead.
+    fn neighbour_error(&self, forward: bool) -> Option<usize> {
+        let l = self.loaded.as_ref()?;
+        let errors = inspector::all_errors(l);
+        let here = (self.selected, self.frame());
+        let key = |e: &inspector::Located<'_>| (e.demo, e.start_frame());
+        if forward {
+            errors.iter().position(|e| key(e) > here)
+        } else {
+            errors.iter().rposition(|e| key(e) < here)
+        }
     }
 
     /// The reference segments of the shown demonstration (for segment steps).
@@ -201,25 +310,158 @@ impl GraspApp {
                     self.apply(Command::OpenSession(dir));
                 }
             }
-            Command::OpenSession(dir) => self.open(&dir),
+            Command::OpenSession(dir) => self.request(Pending::Open(dir), None),
             Command::DismissError => self.error = None,
+            Command::Edit(e) => self.edit_reference(e),
+            Command::RelabelAtCursor(label) => self.relabel_at_cursor(label),
+            Command::SplitAtCursor => self.split_at_cursor(),
+            Command::MergeAtCursor { next } => self.merge_at_cursor(next),
+            Command::DeleteAtCursor => self.delete_at_cursor(),
+            Command::AcceptHypothesis => self.accept_hypothesis(),
+            Command::AlignTranscription => self.align_transcription(),
+            Command::Undo => self.undo(),
+            Command::Redo => self.redo(),
+            Command::Save => {
+                self.save();
+            }
+            Command::SaveAsDialog => self.save_as_dialog(),
+            Command::SaveAs(dir) => {
+                self.save_to(&dir);
+            }
+            Command::RestoreRecovery => self.restore_recovery(),
+            Command::DiscardRecovery => self.discard_recovery(),
+            Command::RequestClose => {
+                let ctx = self.ctx.clone();
+                self.request(Pending::Close, ctx.as_ref());
+            }
+            Command::Resolve(r) => {
+                let ctx = self.ctx.clone();
+                self.resolve(r, ctx.as_ref());
+            }
+            Command::ToggleInspector => self.inspector.open = !self.inspector.open,
+            Command::ShowError(k) => self.show_error(k),
+            Command::NextError | Command::PrevError => match self.neighbour_error(command == Command::NextError) {
+                Some(k) => self.show_error(k),
+                None => self.set_status("No more errors that way", false),
+            },
+            Command::FilterErrors(f) => self.inspector.filter = f,
+            Command::Select(sel) => {
+                self.selection = sel.filter(|(a, b)| b > a);
+                if self.selection.is_none() {
+                    self.playback.loop_range = None;
+                }
+            }
+            Command::ToggleLoop => {
+                if self.playback.loop_range.is_some() {
+                    self.playback.loop_range = None;
+                } else if let Some((a, b)) = self.selection {
+                    self.playback.loop_range = Some((a, b));
+                    self.playback.time = a;
+                    self.playback.playing = true;
+                } else {
+                    self.set_status("Shift-drag on the timeline to select the span to loop", false);
+                }
+            }
         }
     }
 
     fn top_bar(&self, ui: &mut egui::Ui, commands: &mut Vec<Command>) {
+        let dirty = self.is_dirty();
         ui.horizontal(|ui| {
             ui.strong("grasplab");
             if ui.button("Open session…").on_hover_text("Ctrl+O").clicked() {
                 commands.push(Command::OpenSessionDialog);
+            }
+            let has = self.loaded.is_some();
+            if ui.add_enabled(has && dirty, egui::Button::new("Save")).on_hover_text("Ctrl+S").clicked() {
+                commands.push(Command::Save);
+            }
+            if ui.add_enabled(has, egui::Button::new("Save as…")).on_hover_text("Ctrl+Shift+S").clicked() {
+                commands.push(Command::SaveAsDialog);
+            }
+            ui.separator();
+            let undo = self.history.undo_name().map(|w| format!("Undo {w}"));
+            if ui
+                .add_enabled(undo.is_some(), egui::Button::new("Undo"))
+                .on_hover_text(undo.unwrap_or_default())
+                .clicked()
+            {
+                commands.push(Command::Undo);
+            }
+            let redo = self.history.redo_name().map(|w| format!("Redo {w}"));
+            if ui
+                .add_enabled(redo.is_some(), egui::Button::new("Redo"))
+                .on_hover_text(redo.unwrap_or_default())
+                .clicked()
+            {
+                commands.push(Command::Redo);
+            }
+            if ui.add_enabled(has, egui::Button::new("Errors…")).on_hover_text("E: the error inspector").clicked() {
+                commands.push(Command::ToggleInspector);
             }
             if ui.button("Help").on_hover_text("F1: the shortcuts").clicked() {
                 commands.push(Command::ToggleHelp);
             }
             if let Some(l) = &self.loaded {
                 ui.separator();
-                ui.label(l.dir.display().to_string());
+                let mark = if dirty { " (unsaved changes)" } else { "" };
+                ui.label(format!("{}{mark}", l.dir.display()));
+            }
+            if let Some(p) = &self.recovery_problem {
+                ui.colored_label(ui.visuals().warn_fg_color, p);
+            }
+            if let Some(s) = &self.status {
+                ui.separator();
+                let color = if s.error { ui.visuals().warn_fg_color } else { ui.visuals().weak_text_color() };
+                ui.colored_label(color, &s.text);
             }
         });
+    }
+
+    /// The recovery offer and the unsaved-changes question.
+    fn dialogs(&self, ctx: &egui::Context, commands: &mut Vec<Command>) {
+        if let Some(r) = &self.recovery_offer {
+            egui::Window::new("Unsaved edits found").collapsible(false).resizable(false).show(ctx, |ui| {
+                ui.label(format!(
+                    "This session has {} unsaved change(s) from an earlier run that did not save or quit normally:",
+                    r.patches.len()
+                ));
+                for e in r.edits.iter().rev().take(8) {
+                    ui.monospace(e);
+                }
+                if r.edits.len() > 8 {
+                    ui.label(format!("... and {} more", r.edits.len() - 8));
+                }
+                ui.horizontal(|ui| {
+                    if ui.button("Restore the edits").clicked() {
+                        commands.push(Command::RestoreRecovery);
+                    }
+                    if ui.button("Discard them").clicked() {
+                        commands.push(Command::DiscardRecovery);
+                    }
+                });
+            });
+        }
+        if let Some(p) = &self.pending {
+            let what = match p {
+                Pending::Close => "closing".to_string(),
+                Pending::Open(d) => format!("opening {}", d.display()),
+            };
+            egui::Window::new("Save the changes?").collapsible(false).resizable(false).show(ctx, |ui| {
+                ui.label(format!("The session has unsaved changes. Save them before {what}?"));
+                ui.horizontal(|ui| {
+                    if ui.button("Save").clicked() {
+                        commands.push(Command::Resolve(Resolution::Save));
+                    }
+                    if ui.button("Discard the changes").clicked() {
+                        commands.push(Command::Resolve(Resolution::Discard));
+                    }
+                    if ui.button("Cancel").clicked() {
+                        commands.push(Command::Resolve(Resolution::Cancel));
+                    }
+                });
+            });
+        }
     }
 
     fn main_ui(&mut self, ui: &mut egui::Ui, commands: &mut Vec<Command>) {
@@ -263,10 +505,27 @@ impl GraspApp {
                 },
                 timeline::Tier { name: "reference", segments: demo.reference.as_deref() },
             ];
+            let errors = loaded
+                .errors
+                .get(&demo.id)
+                .map(|errs| {
+                    errs.iter()
+                        .filter_map(|e| {
+                            let l = inspector::Located { demo: self.selected, record: e };
+                            l.span().map(|span| timeline::ErrorMark { kind: e.kind, span })
+                        })
+                        .collect()
+                })
+                .unwrap_or_default();
+            let highlight = self.highlight.as_ref().filter(|(d, _)| *d == demo.id).map(|(_, s)| *s);
             let input = timeline::TimelineInput {
                 axis: &self.axis,
                 inventory: &loaded.session.inventory,
                 tiers,
+                edit_tier: Some(1),
+                errors,
+                highlight,
+                selection: self.selection,
                 frame,
                 view: self.view,
             };
@@ -287,6 +546,7 @@ impl GraspApp {
 impl eframe::App for GraspApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
+        self.ctx = Some(ctx.clone());
         // Shortcuts first, so a focused button never eats Space or the arrows.
         let mut commands = std::mem::take(&mut self.commands);
         commands.extend(shortcuts::consume(&ctx, &self.shortcuts));
@@ -301,6 +561,18 @@ impl eframe::App for GraspApp {
 
         egui::Panel::top("top_bar").show(ui, |ui| self.top_bar(ui, &mut commands));
         self.main_ui(ui, &mut commands);
+
+        self.dialogs(&ctx, &mut commands);
+        if self.inspector.open {
+            if let Some(l) = &self.loaded {
+                inspector::inspector_window(&ctx, l, &self.inspector, &mut commands);
+            }
+        }
+        // Closing with unsaved changes asks first.
+        if ctx.input(|i| i.viewport().close_requested()) && !self.allow_close && self.is_dirty() {
+            ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
+            commands.push(Command::RequestClose);
+        }
 
         let mut open = self.show_help;
         shortcuts::help_window(&ctx, &mut open, &self.shortcuts);

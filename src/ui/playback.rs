@@ -18,11 +18,13 @@ pub struct Playback {
     pub playing: bool,
     /// Speed factor (1 = real time).
     pub speed: f32,
+    /// Playback wraps around inside this span (seconds), when set.
+    pub loop_range: Option<(f64, f64)>,
 }
 
 impl Default for Playback {
     fn default() -> Self {
-        Self { time: 0.0, playing: false, speed: 1.0 }
+        Self { time: 0.0, playing: false, speed: 1.0, loop_range: None }
     }
 }
 
@@ -38,7 +40,13 @@ impl Playback {
             return;
         }
         let last = axis.frame_start(axis.len().saturating_sub(1));
-        self.time = (self.time + dt.clamp(0.0, 0.25) * self.speed as f64).min(last);
+        let t = self.time + dt.clamp(0.0, 0.25) * self.speed as f64;
+        if let Some((a, b)) = self.loop_range.filter(|(a, b)| b > a) {
+            // Back to the start of the loop once past its end (or when outside it).
+            self.time = if t >= b.min(last) || t < a { a } else { t };
+            return;
+        }
+        self.time = t.min(last);
         if self.time >= last {
             self.playing = false;
         }

@@ -10,7 +10,9 @@
 
 use egui::{Color32, CornerRadius, Pos2, Rect, Sense, Stroke, Vec2};
 
+use crate::model::label_edit::{boundary_range, segment_at, Edge, LabelEdit};
 use crate::model::labels::{ClassInventory, ClassRole};
+use crate::model::score::ErrorKind;
 use crate::model::Segment;
 
 use super::commands::Command;
@@ -252,6 +254,15 @@ pub struct Tier<'a> {
     pub segments: Option<&'a [Segment]>,
 }
 
+/// An error marker between the tiers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ErrorMark {
+    /// Its kind.
+    pub kind: ErrorKind,
+    /// The frames it spans in either tier.
+    pub span: (usize, usize),
+}
+
 /// What the timeline needs to draw one demonstration.
 pub struct TimelineInput<'a> {
     /// Frame times.
@@ -260,6 +271,14 @@ pub struct TimelineInput<'a> {
     pub inventory: &'a ClassInventory,
     /// The tiers, top to bottom.
     pub tiers: Vec<Tier<'a>>,
+    /// The tier whose boundaries can be dragged and segments edited (the reference).
+    pub edit_tier: Option<usize>,
+    /// Insertion, deletion and substitution markers, drawn between the first two tiers.
+    pub errors: Vec<ErrorMark>,
+    /// Frames to outline in every tier (the error the inspector jumped to).
+    pub highlight: Option<(usize, usize)>,
+    /// The selected span, in seconds.
+    pub selection: Option<(f64, f64)>,
     /// The current frame.
     pub frame: usize,
     /// The visible window.
@@ -268,28 +287,86 @@ pub struct TimelineInput<'a> {
 
 const MARGIN: f32 = 76.0;
 const TIER_H: f32 = 22.0;
+/// The strip between tiers where error markers go.
+const GAP: f32 = 14.0;
 const RULER_H: f32 = 20.0;
+/// How close (pixels) the pointer must be to a boundary to grab it.
+const GRAB_PX: f32 = 5.0;
 
-/// Draws the tiers and the ruler and pushes the seek, pan and zoom commands of the user's input.
+/// A boundary being dragged: which segment edge, and the frame it would move to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct BoundaryDrag {
+    segment: usize,
+    edge: Edge,
+    to: usize,
+}
+
+/// The segment edge within [`GRAB_PX`] of `x`, if any: (segment, edge, x of the edge).
+fn boundary_near(
+    view: &TimeView,
+    left: f32,
+    width: f32,
+    axis: &TimeAxis,
+    segments: &[Segment],
+    x: f32,
+) -> Option<(usize, Edge, f32)> {
+    let t = view.time_at(x, left, width);
+    // Only the segments around the pointer: O(log n) however long the recording.
+    let k = segments.partition_point(|s| axis.frame_end(s.end) < t);
+    let mut best: Option<(usize, Edge, f32)> = None;
+    for j in k.saturating_sub(1)..(k + 2).min(segments.len()) {
+        let s = &segments[j];
+        for (edge, tb) in [(Edge::Start, axis.frame_start(s.start)), (Edge::End, axis.frame_end(s.end))] {
+            let bx = view.x_of(tb, left, width);
+            let d = (bx - x).abs();
+            if d <= GRAB_PX && best.is_none_or(|(_, _, b)| d < (b - x).abs()) {
+                best = Some((j, edge, bx));
+            }
+        }
+    }
+    best
+}
+
+/// The frame boundary nearest time `t`: the first frame after it.
+fn boundary_frame(axis: &TimeAxis, t: f64) -> usize {
+    let f = axis.frame_at(t);
+    if t - axis.frame_start(f) > axis.frame_end(f) - t {
+        f + 1
+    } else {
+        f
+    }
+}
+
+/// Draws the tiers and the ruler and pushes the commands of the user's input:
+/// seek, pan and zoom; dragging a boundary of the edited tier; Shift-drag to
+/// select; the right-click menu of label edits.
 pub fn timeline_ui(ui: &mut egui::Ui, input: &TimelineInput<'_>, commands: &mut Vec<Command>) {
-    let height = input.tiers.len() as f32 * (TIER_H + 4.0) + RULER_H;
+    let n_tiers = input.tiers.len() as f32;
+    let height = n_tiers * TIER_H + (n_tiers - 1.0).max(0.0) * GAP + 4.0 + RULER_H;
     let (rect, response) = ui.allocate_exact_size(Vec2::new(ui.available_width(), height), Sense::click_and_drag());
     response.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Slider, true, "Timeline"));
     let bars = Rect::from_min_max(Pos2::new(rect.left() + MARGIN, rect.top()), rect.max);
     let (left, width) = (bars.left(), bars.width().max(1.0));
     let view = input.view;
-    let duration = input.axis.duration();
+    let axis = input.axis;
+    let duration = axis.duration();
     let painter = ui.painter_at(rect);
     let text_color = ui.visuals().text_color();
     let font = egui::FontId::proportional(12.0);
+    let tier_top = |k: usize| rect.top() + k as f32 * (TIER_H + GAP);
+    let span_x = |(a, b): (usize, usize)| {
+        (view.x_of(axis.frame_start(a), left, width), view.x_of(axis.frame_end(b), left, width))
+    };
 
+    // The selection goes under the tiers' outlines.
     for (k, tier) in input.tiers.iter().enumerate() {
-        let top = rect.top() + k as f32 * (TIER_H + 4.0);
+        let top = tier_top(k);
         let bar = Rect::from_min_max(Pos2::new(left, top), Pos2::new(bars.right(), top + TIER_H));
+        let name = if input.edit_tier == Some(k) { format!("{} (edit)", tier.name) } else { tier.name.to_string() };
         painter.text(
             Pos2::new(rect.left() + 2.0, bar.center().y),
             egui::Align2::LEFT_CENTER,
-            tier.name,
+            name,
             font.clone(),
             text_color,
         );
@@ -304,7 +381,7 @@ pub fn timeline_ui(ui: &mut egui::Ui, input: &TimelineInput<'_>, commands: &mut 
             );
             continue;
         };
-        for run in column_runs(&view, left, width, input.axis, segments) {
+        for run in column_runs(&view, left, width, axis, segments) {
             let seg = &segments[run.segment];
             let r = Rect::from_min_max(Pos2::new(run.x0, bar.top()), Pos2::new(run.x1, bar.bottom()));
             painter.rect_filled(r, CornerRadius::ZERO, role_color(input.inventory.role_of(&seg.label)));
@@ -318,6 +395,53 @@ pub fn timeline_ui(ui: &mut egui::Ui, input: &TimelineInput<'_>, commands: &mut 
             CornerRadius::ZERO,
             Stroke::new(1.0, Color32::from_gray(90)),
             egui::StrokeKind::Inside,
+        );
+    }
+    let tiers_bottom = tier_top(input.tiers.len().saturating_sub(1)) + TIER_H;
+
+    // Error markers in the strip under the first tier: one box per error,
+    // never narrower than 3 px so a one-frame insertion still shows.
+    if input.tiers.len() > 1 {
+        let strip_top = tier_top(0) + TIER_H + 2.0;
+        for e in &input.errors {
+            let (x0, x1) = span_x(e.span);
+            if x1 < left || x0 > bars.right() {
+                continue;
+            }
+            let (x0, x1) = (x0.max(left), x1.min(bars.right()).max(x0.max(left) + 3.0));
+            let r = Rect::from_min_max(Pos2::new(x0, strip_top), Pos2::new(x1, strip_top + GAP - 4.0));
+            let color = super::inspector::kind_color(e.kind);
+            painter.rect_filled(r, CornerRadius::same(2), color);
+            if x1 - x0 > 10.0 {
+                let letter = match e.kind {
+                    ErrorKind::Substitution => "S",
+                    ErrorKind::Deletion => "D",
+                    ErrorKind::Insertion => "I",
+                };
+                painter.text(
+                    r.center(),
+                    egui::Align2::CENTER_CENTER,
+                    letter,
+                    egui::FontId::monospace(9.0),
+                    Color32::BLACK,
+                );
+            }
+        }
+    }
+
+    if let Some((a, b)) = input.selection {
+        let (x0, x1) = (view.x_of(a.min(b), left, width), view.x_of(a.max(b), left, width));
+        let r = Rect::from_min_max(Pos2::new(x0.max(left), rect.top()), Pos2::new(x1.min(bars.right()), tiers_bottom));
+        painter.rect_filled(r, CornerRadius::ZERO, Color32::from_white_alpha(40));
+    }
+    if let Some(span) = input.highlight {
+        let (x0, x1) = span_x(span);
+        let r = Rect::from_min_max(Pos2::new(x0, rect.top()), Pos2::new(x1.max(x0 + 2.0), tiers_bottom));
+        painter.rect_stroke(
+            r,
+            CornerRadius::ZERO,
+            Stroke::new(2.0, Color32::from_rgb(255, 255, 120)),
+            egui::StrokeKind::Outside,
         );
     }
 
@@ -339,23 +463,101 @@ pub fn timeline_ui(ui: &mut egui::Ui, input: &TimelineInput<'_>, commands: &mut 
         );
     }
 
-    // The current frame: a thin white bar over every tier, as in the thesis.
-    if !input.axis.is_empty() {
-        let t = input.axis.frame_start(input.frame);
+    // The current frame: a thin white bar over every tier, as in the thesis,
+    // with a small handle above the bars so it shows even on the left edge.
+    if !axis.is_empty() {
+        let t = axis.frame_start(input.frame);
         let x = view.x_of(t, left, width);
         if x >= left - 1.0 && x <= bars.right() + 1.0 {
+            let x = x.max(left + 1.0);
             painter.line_segment([Pos2::new(x, rect.top()), Pos2::new(x, ruler_top)], Stroke::new(2.0, Color32::WHITE));
+            painter.add(egui::Shape::convex_polygon(
+                vec![Pos2::new(x - 5.0, ruler_top), Pos2::new(x + 5.0, ruler_top), Pos2::new(x, ruler_top + 6.0)],
+                Color32::WHITE,
+                Stroke::NONE,
+            ));
         }
     }
 
-    // Input: click or drag scrubs; Ctrl+scroll zooms about the pointer; scroll or
-    // a secondary/middle drag pans.
-    if let Some(pos) = response.interact_pointer_pos() {
+    // Input.
+    let edit = input.edit_tier.and_then(|k| input.tiers.get(k).map(|t| (k, t.segments.unwrap_or(&[]))));
+    let in_tier = |y: f32, k: usize| y >= tier_top(k) && y <= tier_top(k) + TIER_H;
+    let drag_id = response.id.with("boundary_drag");
+    let select_id = response.id.with("select_anchor");
+    let hover = response.hover_pos();
+    let grab = |pos: Pos2| -> Option<(usize, Edge, f32)> {
+        let (k, segs) = edit?;
+        if !in_tier(pos.y, k) {
+            return None;
+        }
+        boundary_near(&view, left, width, axis, segs, pos.x)
+    };
+    if let Some(pos) = hover {
+        if grab(pos).is_some() {
+            ui.ctx().set_cursor_icon(egui::CursorIcon::ResizeHorizontal);
+        }
+    }
+    let dragging: Option<BoundaryDrag> = ui.data(|d| d.get_temp(drag_id));
+    let shift = ui.input(|i| i.modifiers.shift);
+    if response.drag_started_by(egui::PointerButton::Primary) {
+        let origin = ui.input(|i| i.pointer.press_origin()).or(hover);
+        if let Some((segment, edge, _)) = origin.and_then(grab) {
+            let to = match edge {
+                Edge::Start => edit.map_or(0, |(_, s)| s[segment].start),
+                Edge::End => edit.map_or(0, |(_, s)| s[segment].end + 1),
+            };
+            ui.data_mut(|d| d.insert_temp(drag_id, BoundaryDrag { segment, edge, to }));
+        } else if shift {
+            if let Some(p) = origin {
+                let t = view.time_at(p.x, left, width).clamp(0.0, duration);
+                ui.data_mut(|d| d.insert_temp(select_id, t));
+            }
+        }
+    }
+    let dragging = dragging.or_else(|| ui.data(|d| d.get_temp(drag_id)));
+    let select_anchor: Option<f64> = ui.data(|d| d.get_temp(select_id));
+    if let (Some(mut drag), Some((_, segs))) = (dragging, edit) {
+        if let Some(pos) = response.interact_pointer_pos() {
+            let (min, max) = boundary_range(segs, drag.segment, drag.edge, axis.len());
+            drag.to = boundary_frame(axis, view.time_at(pos.x, left, width)).clamp(min, max.max(min));
+            ui.data_mut(|d| d.insert_temp(drag_id, drag));
+        }
+        let x = view.x_of(axis.frame_start(drag.to), left, width);
+        let top = tier_top(input.edit_tier.unwrap_or(0));
+        painter.line_segment(
+            [Pos2::new(x, top - 3.0), Pos2::new(x, top + TIER_H + 3.0)],
+            Stroke::new(3.0, Color32::YELLOW),
+        );
+        if response.drag_stopped() {
+            ui.data_mut(|d| d.remove::<BoundaryDrag>(drag_id));
+            let unchanged = match drag.edge {
+                Edge::Start => segs.get(drag.segment).is_some_and(|s| s.start == drag.to),
+                Edge::End => segs.get(drag.segment).is_some_and(|s| s.end + 1 == drag.to),
+            };
+            if !unchanged {
+                commands.push(Command::Edit(LabelEdit::MoveBoundary {
+                    segment: drag.segment,
+                    edge: drag.edge,
+                    to: drag.to,
+                }));
+            }
+        }
+    } else if let Some(anchor) = select_anchor {
+        if let Some(pos) = response.interact_pointer_pos() {
+            let t = view.time_at(pos.x, left, width).clamp(0.0, duration);
+            commands.push(Command::Select(Some((anchor.min(t), anchor.max(t)))));
+        }
+        if response.drag_stopped() {
+            ui.data_mut(|d| d.remove::<f64>(select_id));
+        }
+    } else if let Some(pos) = response.interact_pointer_pos() {
+        // Click or drag scrubs.
         let primary = ui.input(|i| i.pointer.primary_down() || i.pointer.primary_released());
         if primary && (response.clicked() || response.dragged_by(egui::PointerButton::Primary)) {
             commands.push(Command::Seek(view.time_at(pos.x, left, width).clamp(0.0, duration)));
         }
     }
+    // Ctrl+scroll zooms about the pointer; scroll or a secondary/middle drag pans.
     if response.dragged_by(egui::PointerButton::Secondary) || response.dragged_by(egui::PointerButton::Middle) {
         let dx = response.drag_delta().x;
         commands.push(Command::SetView(view.panned(-(dx as f64) / width as f64 * view.span)));
@@ -372,6 +574,81 @@ pub fn timeline_ui(ui: &mut egui::Ui, input: &TimelineInput<'_>, commands: &mut 
                 commands.push(Command::SetView(view.panned(-(d as f64) / width as f64 * view.span)));
             }
         }
+    }
+
+    // The right-click menu: what was under the pointer when it opened.
+    let menu_id = response.id.with("menu_target");
+    if response.secondary_clicked() {
+        if let Some(pos) = response.interact_pointer_pos() {
+            let tier = (0..input.tiers.len()).find(|&k| in_tier(pos.y, k));
+            let frame = axis.frame_at(view.time_at(pos.x, left, width).clamp(0.0, duration));
+            ui.data_mut(|d| d.insert_temp(menu_id, (tier, frame)));
+        }
+    }
+    response.context_menu(|ui| {
+        let (tier, frame): (Option<usize>, usize) = ui.data(|d| d.get_temp(menu_id)).unwrap_or((None, input.frame));
+        segment_menu(ui, input, tier, frame, commands);
+    });
+}
+
+/// The label edits offered for the segment under the right-click.
+fn segment_menu(
+    ui: &mut egui::Ui,
+    input: &TimelineInput<'_>,
+    tier: Option<usize>,
+    frame: usize,
+    commands: &mut Vec<Command>,
+) {
+    let mut push = |ui: &mut egui::Ui, c: Command| {
+        commands.push(c);
+        ui.close();
+    };
+    let editing = tier.is_some() && tier == input.edit_tier;
+    if editing {
+        let segs = input.edit_tier.and_then(|k| input.tiers[k].segments).unwrap_or(&[]);
+        if let Some(k) = segment_at(segs, frame) {
+            let seg = &segs[k];
+            ui.label(format!("{} (frames {}-{})", seg.label, seg.start, seg.end));
+            ui.menu_button("Relabel as", |ui| {
+                for name in input.inventory.names() {
+                    if ui.button(name).clicked() {
+                        push(ui, Command::Edit(LabelEdit::Relabel { segment: k, label: name.to_string() }));
+                    }
+                }
+            });
+            let split_ok = input.frame > seg.start && input.frame <= seg.end;
+            if ui.add_enabled(split_ok, egui::Button::new("Split at the playhead")).clicked() {
+                push(ui, Command::Edit(LabelEdit::Split { segment: k, at: input.frame }));
+            }
+            if ui.add_enabled(k > 0, egui::Button::new("Merge with the previous segment")).clicked() {
+                push(ui, Command::Edit(LabelEdit::MergeWithNext { segment: k - 1, keep: Edge::End }));
+            }
+            if ui.add_enabled(k + 1 < segs.len(), egui::Button::new("Merge with the next segment")).clicked() {
+                push(ui, Command::Edit(LabelEdit::MergeWithNext { segment: k, keep: Edge::Start }));
+            }
+            if ui.button("Delete").clicked() {
+                push(ui, Command::Edit(LabelEdit::Delete { segment: k }));
+            }
+        }
+        if let Some((a, b)) = input.selection {
+            let (start, end) = (input.axis.frame_at(a), input.axis.frame_at(b));
+            ui.menu_button(format!("Insert over the selection (frames {start}-{end})"), |ui| {
+                for name in input.inventory.names() {
+                    if ui.button(name).clicked() {
+                        push(ui, Command::Edit(LabelEdit::Insert { start, end, label: name.to_string() }));
+                    }
+                }
+            });
+        } else {
+            ui.add_enabled(false, egui::Button::new("Insert: Shift-drag to select a span first"));
+        }
+        ui.separator();
+    }
+    if ui.button("Accept the hypothesis as reference").clicked() {
+        push(ui, Command::AcceptHypothesis);
+    }
+    if ui.button("Align the transcription (newest models)").clicked() {
+        push(ui, Command::AlignTranscription);
     }
 }
 

@@ -1,0 +1,243 @@
+//! The error inspector (issue 4 item 9): every insertion, deletion and
+//! substitution of the test split in one table; a click jumps to it with its
+//! span highlighted in both tiers; a click on a confusion-matrix cell filters
+//! the table to that pair of labels.
+
+use egui::Color32;
+
+use super::commands::Command;
+use super::loaded::LoadedSession;
+use crate::model::score::{Confusion, ErrorKind, ErrorRecord};
+
+/// What the inspector shows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InspectorState {
+    /// Whether its window is open.
+    pub open: bool,
+    /// Only errors between this reference and this hypothesis label (a
+    /// confusion cell; "-" stands for a deletion's missing hypothesis or an
+    /// insertion's missing reference).
+    pub filter: Option<(String, String)>,
+    /// The error last jumped to (index into [`all_errors`]).
+    pub current: Option<usize>,
+}
+
+impl Default for InspectorState {
+    fn default() -> Self {
+        Self { open: false, filter: None, current: None }
+    }
+}
+
+/// One error with the demonstration it belongs to.
+#[derive(Debug, Clone, Copy)]
+pub struct Located<'a> {
+    /// The demonstration's index in the session.
+    pub demo: usize,
+    /// The error.
+    pub record: &'a ErrorRecord,
+}
+
+impl Located<'_> {
+    /// The first frame the error concerns.
+    pub fn start_frame(&self) -> usize {
+        match (self.record.reference_span, self.record.hypothesis_span) {
+            (Some(r), Some(h)) => r.0.min(h.0),
+            (Some(s), None) | (None, Some(s)) => s.0,
+            (None, None) => 0,
+        }
+    }
+
+    /// The frames the error spans in either tier.
+    pub fn span(&self) -> Option<(usize, usize)> {
+        match (self.record.reference_span, self.record.hypothesis_span) {
+            (Some(r), Some(h)) => Some((r.0.min(h.0), r.1.max(h.1))),
+            (Some(s), None) | (None, Some(s)) => Some(s),
+            (None, None) => None,
+        }
+    }
+
+    /// The reference and hypothesis labels as a confusion cell.
+    pub fn cell(&self) -> (String, String) {
+        let or_dash = |l: &Option<String>| l.clone().unwrap_or_else(|| "-".into());
+        (or_dash(&self.record.reference), or_dash(&self.record.hypothesis))
+    }
+}
+
+/// Every error of the inspected demonstrations, in session order, then time order.
+pub fn all_errors(loaded: &LoadedSession) -> Vec<Located<'_>> {
+    let mut out = Vec::new();
+    for (k, d) in loaded.session.demonstrations.iter().enumerate() {
+        if !loaded.inspected(&d.id) {
+            continue;
+        }
+        if let Some(errs) = loaded.errors.get(&d.id) {
+            let mut here: Vec<Located<'_>> = errs.iter().map(|record| Located { demo: k, record }).collect();
+            here.sort_by_key(|e| e.start_frame());
+            out.extend(here);
+        }
+    }
+    out
+}
+
+/// The short name of a kind.
+pub fn kind_name(kind: ErrorKind) -> &'static str {
+    match kind {
+        ErrorKind::Substitution => "substitution",
+        ErrorKind::Deletion => "deletion",
+        ErrorKind::Insertion => "insertion",
+    }
+}
+
+/// The colour of a kind's markers (distinct from the four segment colours).
+pub fn kind_color(kind: ErrorKind) -> Color32 {
+    match kind {
+        ErrorKind::Substitution => Color32::from_rgb(255, 170, 0),
+        ErrorKind::Deletion => Color32::from_rgb(200, 80, 255),
+        ErrorKind::Insertion => Color32::from_rgb(255, 240, 60),
+    }
+}
+
+/// The text of an error's row (tests find rows by it).
+pub fn row_label(loaded: &LoadedSession, e: &Located<'_>) -> String {
+    let d = &loaded.session.demonstrations[e.demo];
+    let t0 = d.timestamps.first().copied().unwrap_or(0.0);
+    let t = d.timestamps.get(e.start_frame()).map_or(0.0, |t| t - t0);
+    let (r, h) = e.cell();
+    format!("{}  {}  {r} -> {h}  {t:.2} s", kind_name(e.record.kind), d.id)
+}
+
+/// The inspector's window.
+pub fn inspector_window(
+    ctx: &egui::Context,
+    loaded: &LoadedSession,
+    state: &InspectorState,
+    commands: &mut Vec<Command>,
+) {
+    let mut open = state.open;
+    egui::Window::new("Errors").open(&mut open).default_size([460.0, 420.0]).show(ctx, |ui| {
+        let errors = all_errors(loaded);
+        let (mut s, mut d, mut i) = (0, 0, 0);
+        for e in &errors {
+            match e.record.kind {
+                ErrorKind::Substitution => s += 1,
+                ErrorKind::Deletion => d += 1,
+                ErrorKind::Insertion => i += 1,
+            }
+        }
+        let scope = if loaded.session.split.test.is_empty() { "all demonstrations" } else { "the test split" };
+        ui.label(format!("{} errors in {scope}: {s} substitutions, {d} deletions, {i} insertions", errors.len()));
+        ui.horizontal(|ui| match &state.filter {
+            Some((r, h)) => {
+                ui.label(format!("Showing {r} -> {h} only"));
+                if ui.button("Show all").clicked() {
+                    commands.push(Command::FilterErrors(None));
+                }
+            }
+            None => {
+                ui.weak("Click a cell of the confusion matrix to filter.");
+            }
+        });
+        ui.separator();
+        egui::CollapsingHeader::new("Confusion matrix").default_open(true).show(ui, |ui| {
+            if let Some(cell) = confusion_grid(ui, &loaded.confusion, state.filter.as_ref()) {
+                commands.push(Command::FilterErrors(Some(cell)));
+            }
+        });
+        ui.separator();
+        let shown: Vec<(usize, &Located<'_>)> =
+            errors.iter().enumerate().filter(|(_, e)| state.filter.as_ref().is_none_or(|f| e.cell() == *f)).collect();
+        if shown.is_empty() {
+            ui.label("No errors to show.");
+            return;
+        }
+        let row_h = ui.text_style_height(&egui::TextStyle::Body) + 4.0;
+        egui::ScrollArea::vertical().auto_shrink([false, false]).show_rows(ui, row_h, shown.len(), |ui, rows| {
+            for (index, e) in &shown[rows] {
+                ui.horizontal(|ui| {
+                    let (rect, _) = ui.allocate_exact_size(egui::vec2(10.0, 10.0), egui::Sense::hover());
+                    ui.painter().rect_filled(rect, 2.0, kind_color(e.record.kind));
+                    let selected = state.current == Some(*index);
+                    if ui.selectable_label(selected, row_label(loaded, e)).clicked() {
+                        commands.push(Command::ShowError(*index));
+                    }
+                });
+            }
+        });
+    });
+    if open != state.open {
+        commands.push(Command::ToggleInspector);
+    }
+}
+
+/// The confusion matrix as a grid of heat-coloured cells, reference labels down
+/// the side and hypothesis labels along the top, deletions and insertions in a
+/// last column and row ("-"). Returns the cell clicked.
+fn confusion_grid(ui: &mut egui::Ui, c: &Confusion, filter: Option<&(String, String)>) -> Option<(String, String)> {
+    // Only labels that occur, so a 17-class inventory stays readable.
+    let used: Vec<usize> = (0..c.labels.len())
+        .filter(|&k| {
+            c.counts[k].iter().any(|&n| n > 0)
+                || c.counts.iter().any(|row| row[k] > 0)
+                || c.deletions[k] > 0
+                || c.insertions[k] > 0
+        })
+        .collect();
+    if used.is_empty() {
+        ui.label("No scored hypotheses.");
+        return None;
+    }
+    let max = c.counts.iter().flatten().chain(&c.deletions).chain(&c.insertions).copied().max().unwrap_or(1).max(1);
+    let mut clicked = None;
+    let cell = egui::vec2(34.0, 20.0);
+    egui::Grid::new("confusion_grid").spacing([2.0, 2.0]).show(ui, |ui| {
+        ui.label("ref \\ hyp");
+        for &h in &used {
+            ui.label(egui::RichText::new(&c.labels[h]).small());
+        }
+        ui.label(egui::RichText::new("-").small()).on_hover_text("deleted");
+        ui.end_row();
+        let mut cell_ui = |ui: &mut egui::Ui, n: usize, r: &str, h: &str, diagonal: bool| {
+            let (rect, resp) = ui.allocate_exact_size(cell, egui::Sense::click());
+            let heat = n as f32 / max as f32;
+            let fill = if n == 0 {
+                ui.visuals().extreme_bg_color
+            } else if diagonal {
+                Color32::from_rgb(30, (60.0 + 140.0 * heat) as u8, 60)
+            } else {
+                crate::render::heatmap::heat_color(heat, false)
+            };
+            ui.painter().rect_filled(rect, 2.0, fill);
+            if filter.is_some_and(|(fr, fh)| fr == r && fh == h) {
+                ui.painter().rect_stroke(rect, 2.0, egui::Stroke::new(2.0, Color32::WHITE), egui::StrokeKind::Inside);
+            }
+            if n > 0 {
+                ui.painter().text(
+                    rect.center(),
+                    egui::Align2::CENTER_CENTER,
+                    n.to_string(),
+                    egui::FontId::monospace(11.0),
+                    Color32::WHITE,
+                );
+            }
+            resp.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Button, true, format!("confusion {r} -> {h}")));
+            let resp = resp.on_hover_text(format!("{r} recognised as {h}: {n}"));
+            if resp.clicked() && n > 0 && !diagonal {
+                clicked = Some((r.to_string(), h.to_string()));
+            }
+        };
+        for &r in &used {
+            ui.label(egui::RichText::new(&c.labels[r]).small());
+            for &h in &used {
+                cell_ui(ui, c.counts[r][h], &c.labels[r], &c.labels[h], r == h);
+            }
+            cell_ui(ui, c.deletions[r], &c.labels[r], "-", false);
+            ui.end_row();
+        }
+        ui.label(egui::RichText::new("-").small()).on_hover_text("inserted");
+        for &h in &used {
+            cell_ui(ui, c.insertions[h], "-", &c.labels[h], false);
+        }
+        ui.end_row();
+    });
+    clicked
+}
