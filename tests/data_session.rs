@@ -28,6 +28,7 @@ fn tiny_session() -> Session {
         description: "test hand".into(),
         calibration: None,
         calibration_poses: None,
+        hand_scale: None,
     });
     for k in 0..2 {
         let frames = 5;

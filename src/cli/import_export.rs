@@ -18,7 +18,7 @@ use crate::data::features::feature_names;
 use crate::data::session::SESSION_FILE;
 use crate::data::{Demonstration, DeviceProfile, FeatureSet, Session, UserRecord};
 use crate::experiment::pipeline::{features_of, TrainSpec, TrainedModels};
-use crate::formats::contact::reference_from_contacts;
+use crate::formats::contact::{reference_from_contacts, ContactParams};
 use crate::formats::csv_import::{median_period, read_csv_file, resample, CsvMapping};
 use crate::formats::eaf::{read_eaf_file, write_eaf_file};
 use crate::formats::htk_label::{
@@ -145,7 +145,8 @@ pub enum TierChoice {
 }
 
 impl TierChoice {
-    fn name(self) -> &'static str {
+    /// The tier's name in files (`reference`...).
+    pub fn name(self) -> &'static str {
         match self {
             TierChoice::Reference => "reference",
             TierChoice::Hypothesis => "hypothesis",
@@ -153,7 +154,8 @@ impl TierChoice {
         }
     }
 
-    fn of(self, d: &Demonstration) -> Option<&[Segment]> {
+    /// The demonstration's segments of this tier, if it has them.
+    pub fn of(self, d: &Demonstration) -> Option<&[Segment]> {
         match self {
             TierChoice::Reference => d.reference.as_deref(),
             TierChoice::Hypothesis => d.hypothesis.as_ref().map(|h| h.segments.as_slice()),
@@ -314,7 +316,7 @@ fn profile_for_new_session(mapping: &CsvMapping, mapping_path: &Path) -> Result<
 }
 
 /// The transcription of `grasps`: each followed by the release class.
-fn transcription_for(session: &Session, grasps: &[String]) -> Result<Vec<String>> {
+pub fn transcription_for(session: &Session, grasps: &[String]) -> Result<Vec<String>> {
     let inv = &session.inventory;
     let release = inv.first_with_role(ClassRole::Release).unwrap_or("RLS").to_string();
     let mut out = Vec::with_capacity(grasps.len() * 2);
@@ -327,6 +329,160 @@ fn transcription_for(session: &Session, grasps: &[String]) -> Result<Vec<String>
         }
         out.push(g.clone());
         out.push(release.clone());
+    }
+    Ok(out)
+}
+
+/// What an import of CSV recordings does besides reading them (the options
+/// of `import csv` and of the app's import dialog).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CsvImportOptions {
+    /// The user who performed the demonstrations (added if the session does not know them).
+    pub user: String,
+    /// The grasps performed, in order (each followed by RLS in the transcription).
+    pub labels: Vec<String>,
+    /// Resample to this fixed rate (Hz).
+    pub resample: Option<f64>,
+    /// Make reference segments from the tactile contacts with these settings.
+    pub contacts: Option<ContactParams>,
+    /// Which split the new demonstrations join.
+    pub split: SplitJoin,
+}
+
+/// CSV recordings read and checked, ready to join a session: the session is
+/// changed only by [`DemoImport::apply_to`], so a failed import changes nothing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DemoImport {
+    /// The new demonstrations, one per file, in file order.
+    pub demos: Vec<Demonstration>,
+    /// Users the session does not know yet.
+    pub new_users: Vec<UserRecord>,
+    /// Which split the demonstrations join.
+    pub split: SplitJoin,
+    /// One line per file (frames, duration, period, contacts), then the users added.
+    pub notes: Vec<String>,
+    /// What went wrong without stopping the import (a file without contacts...).
+    pub warnings: Vec<String>,
+}
+
+impl DemoImport {
+    /// Adds the users and demonstrations to `session` (and to the split).
+    pub fn apply_to(self, session: &mut Session) {
+        session.users.extend(self.new_users);
+        for d in self.demos {
+            match self.split {
+                SplitJoin::Train => session.split.train.push(d.id.clone()),
+                SplitJoin::Test => session.split.test.push(d.id.clone()),
+                SplitJoin::None => {}
+            }
+            session.demonstrations.push(d);
+        }
+    }
+}
+
+/// Reads every file through the mapping into demonstrations for `session`,
+/// checking ids, labels, the contact settings and each demonstration before
+/// returning; the session itself is not touched.
+pub fn prepare_csv_import(
+    session: &Session,
+    mapping: &CsvMapping,
+    files: &[PathBuf],
+    opts: &CsvImportOptions,
+) -> Result<DemoImport> {
+    mapping.check(&session.profile)?;
+    let transcription = transcription_for(session, &opts.labels)?;
+    if let Some(params) = &opts.contacts {
+        params.check().map_err(|e| anyhow!("contact detector: {e}"))?;
+        if opts.labels.is_empty() {
+            bail!("labelling contacts needs the grasps performed (--label); give at least one");
+        }
+    }
+    if let Some(hz) = opts.resample {
+        if !(hz.is_finite() && hz > 0.0) {
+            bail!("--resample {hz}: must be a positive number of Hz");
+        }
+    }
+    if opts.user.trim().is_empty() {
+        bail!("the user must have a name");
+    }
+    // Ids: unique among the files and new to the session.
+    let mut ids = BTreeSet::new();
+    for f in files {
+        let id = demo_id_for(f);
+        if session.demonstration(&id).is_some() {
+            bail!("{}: the session already has a demonstration {id:?} (rename the file)", show(f));
+        }
+        if !ids.insert(id.clone()) {
+            bail!("{}: two files give the demonstration id {id:?}", show(f));
+        }
+    }
+    let mut out = DemoImport {
+        demos: Vec::new(),
+        new_users: Vec::new(),
+        split: opts.split,
+        notes: Vec::new(),
+        warnings: Vec::new(),
+    };
+    for f in files {
+        let name = show(f);
+        let mut rec = read_csv_file(f, mapping, &session.profile)?;
+        if let Some(hz) = opts.resample {
+            rec = resample(&rec, hz, &name)?;
+        }
+        let id = demo_id_for(f);
+        let mut demo = Demonstration {
+            id: id.clone(),
+            user: opts.user.clone(),
+            timestamps: rec.timestamps,
+            raw: rec.raw,
+            profile: session.profile.name.clone(),
+            transcription: transcription.clone(),
+            reference: None,
+            truth: None,
+            hypothesis: None,
+        };
+        demo.validate(Some(session.profile.channel_count())).with_context(|| name.clone())?;
+        let period = median_period(&demo.timestamps);
+        let mut line = format!(
+            "{id}: {} frames, {:.2} s, median period {}",
+            demo.frame_count(),
+            demo.duration(),
+            period.map_or_else(|| "-".to_string(), |p| format!("{:.2} ms", p * 1000.0))
+        );
+        if let Some(hz) = opts.resample {
+            line.push_str(&format!(", resampled to {hz} Hz"));
+        }
+        out.notes.push(line);
+        if let Some(params) = &opts.contacts {
+            match reference_from_contacts(
+                &demo.raw,
+                &demo.timestamps,
+                &demo.transcription,
+                &session.profile,
+                &session.mask,
+                &session.inventory,
+                params,
+            ) {
+                Ok(segs) => {
+                    let grasps = segs.iter().filter(|s| session.inventory.role_of(&s.label) == Some(ClassRole::Grasp));
+                    let starts: Vec<String> = grasps.map(|s| format!("{}@{}", s.label, s.start)).collect();
+                    out.notes.push(format!("{id}: reference from contacts: {}", starts.join(" ")));
+                    demo.reference = Some(segs);
+                }
+                Err(e) => out.warnings.push(format!("{name}: no reference labels from contacts: {e}")),
+            }
+        }
+        out.demos.push(demo);
+    }
+    if session.user(&opts.user).is_none() {
+        out.new_users.push(UserRecord {
+            id: opts.user.clone(),
+            description: String::new(),
+            calibration: None,
+            calibration_poses: None,
+            hand_scale: None,
+        });
+        out.notes.push(format!("added user {:?} (no calibration yet: the profile's nominal one applies)", opts.user));
     }
     Ok(out)
 }
@@ -350,8 +506,6 @@ pub fn import_csv(a: &ImportCsvArgs) -> Result<()> {
         }
         Session::load(&a.session)?
     };
-    mapping.check(&session.profile)?;
-    let transcription = transcription_for(&session, &a.labels)?;
     let mut params = mapping.contacts.clone().unwrap_or_default();
     if let Some(v) = a.contact_on {
         params.on = v;
@@ -362,99 +516,19 @@ pub fn import_csv(a: &ImportCsvArgs) -> Result<()> {
     if let Some(v) = a.min_contact_ms {
         params.min_contact_ms = v;
     }
-    if a.contacts {
-        params.check().map_err(|e| anyhow!("contact detector: {e}"))?;
-        if a.labels.is_empty() {
-            bail!("--contacts labels contacts with the grasps given by --label; give at least one");
-        }
+    let opts = CsvImportOptions {
+        user: a.user.clone(),
+        labels: a.labels.clone(),
+        resample: a.resample,
+        contacts: a.contacts.then_some(params),
+        split: a.split,
+    };
+    let import = prepare_csv_import(&session, &mapping, &a.files, &opts)?;
+    for w in &import.warnings {
+        eprintln!("warning: {w}");
     }
-    if let Some(hz) = a.resample {
-        if !(hz.is_finite() && hz > 0.0) {
-            bail!("--resample {hz}: must be a positive number of Hz");
-        }
-    }
-    // Ids: unique among the files and new to the session.
-    let mut ids = BTreeSet::new();
-    for f in &a.files {
-        let id = demo_id_for(f);
-        if session.demonstration(&id).is_some() {
-            bail!("{}: the session already has a demonstration {id:?} (rename the file)", show(f));
-        }
-        if !ids.insert(id.clone()) {
-            bail!("{}: two files give the demonstration id {id:?}", show(f));
-        }
-    }
-    // Read everything before touching the session.
-    let mut new_demos = Vec::with_capacity(a.files.len());
-    let mut notes = Vec::new();
-    for f in &a.files {
-        let name = show(f);
-        let mut rec = read_csv_file(f, &mapping, &session.profile)?;
-        if let Some(hz) = a.resample {
-            rec = resample(&rec, hz, &name)?;
-        }
-        let id = demo_id_for(f);
-        let mut demo = Demonstration {
-            id: id.clone(),
-            user: a.user.clone(),
-            timestamps: rec.timestamps,
-            raw: rec.raw,
-            profile: session.profile.name.clone(),
-            transcription: transcription.clone(),
-            reference: None,
-            truth: None,
-            hypothesis: None,
-        };
-        demo.validate(Some(session.profile.channel_count())).with_context(|| name.clone())?;
-        let period = median_period(&demo.timestamps);
-        let mut line = format!(
-            "{id}: {} frames, {:.2} s, median period {}",
-            demo.frame_count(),
-            demo.duration(),
-            period.map_or_else(|| "-".to_string(), |p| format!("{:.2} ms", p * 1000.0))
-        );
-        if let Some(hz) = a.resample {
-            line.push_str(&format!(", resampled to {hz} Hz"));
-        }
-        notes.push(line);
-        if a.contacts {
-            match reference_from_contacts(
-                &demo.raw,
-                &demo.timestamps,
-                &demo.transcription,
-                &session.profile,
-                &session.mask,
-                &session.inventory,
-                &params,
-            ) {
-                Ok(segs) => {
-                    let grasps = segs.iter().filter(|s| session.inventory.role_of(&s.label) == Some(ClassRole::Grasp));
-                    let starts: Vec<String> = grasps.map(|s| format!("{}@{}", s.label, s.start)).collect();
-                    notes.push(format!("{id}: reference from contacts: {}", starts.join(" ")));
-                    demo.reference = Some(segs);
-                }
-                Err(e) => eprintln!("warning: {name}: no reference labels from contacts: {e}"),
-            }
-        }
-        new_demos.push(demo);
-    }
-    if session.user(&a.user).is_none() {
-        session.users.push(UserRecord {
-            id: a.user.clone(),
-            description: String::new(),
-            calibration: None,
-            calibration_poses: None,
-        });
-        notes.push(format!("added user {:?} (no calibration yet: the profile's nominal one applies)", a.user));
-    }
-    for d in new_demos {
-        match a.split {
-            SplitJoin::Train => session.split.train.push(d.id.clone()),
-            SplitJoin::Test => session.split.test.push(d.id.clone()),
-            SplitJoin::None => {}
-        }
-        session.demonstrations.push(d);
-    }
+    let notes = import.notes.clone();
+    import.apply_to(&mut session);
     session.save(&a.session)?;
     for n in notes {
         println!("{n}");
@@ -465,7 +539,7 @@ pub fn import_csv(a: &ImportCsvArgs) -> Result<()> {
 
 /// The frame period of a demonstration in HTK's 100 ns units: its median
 /// step, else the profile's nominal rate.
-fn period_100ns(d: &Demonstration, profile: &DeviceProfile) -> Result<u32> {
+pub fn period_100ns(d: &Demonstration, profile: &DeviceProfile) -> Result<u32> {
     let secs = median_period(&d.timestamps).unwrap_or(1.0 / profile.frame_rate_hz);
     let units = (secs * 1e7).round();
     if !(units >= 1.0 && units <= f64::from(i32::MAX)) {
@@ -476,7 +550,7 @@ fn period_100ns(d: &Demonstration, profile: &DeviceProfile) -> Result<u32> {
 
 /// The clock of a demonstration's timestamps (the profile's period when
 /// there are fewer than two or they repeat a time).
-fn clock_of(d: &Demonstration, profile: &DeviceProfile) -> Result<FrameClock> {
+pub fn clock_of(d: &Demonstration, profile: &DeviceProfile) -> Result<FrameClock> {
     FrameClock::from_timestamps(d.timestamps.clone())
         .or_else(|| FrameClock::from_period(1.0 / profile.frame_rate_hz))
         .ok_or_else(|| anyhow!("the profile's frame rate {} Hz gives no clock", profile.frame_rate_hz))
@@ -488,6 +562,38 @@ fn load_with_demo(dir: &Path, id: &str) -> Result<(Session, usize)> {
         anyhow!("{}: no demonstration {id:?} ({} demonstrations)", show(dir), session.demonstrations.len())
     })?;
     Ok((session, i))
+}
+
+/// Writes the tiers `wanted` of demonstration `d` to `out` in `format`
+/// (EAF and TextGrid: all tiers in one file; a `.lab` file: exactly one tier)
+/// and returns the names of the tiers written.
+pub fn write_demo_tiers(
+    session: &Session,
+    d: &Demonstration,
+    wanted: &[TierChoice],
+    format: TierFormat,
+    out: &Path,
+) -> Result<Vec<String>> {
+    let mut tiers = Vec::with_capacity(wanted.len());
+    for t in wanted {
+        let segs = t.of(d).ok_or_else(|| anyhow!("demonstration {} has no {} labels", d.id, t.name()))?;
+        tiers.push(Tier::new(t.name(), segs.to_vec()));
+    }
+    if tiers.is_empty() {
+        bail!("demonstration {} has no reference, hypothesis or truth labels to export", d.id);
+    }
+    match format {
+        TierFormat::Eaf => write_eaf_file(out, &tiers, &clock_of(d, &session.profile)?)?,
+        TierFormat::Textgrid => write_textgrid_file(out, &tiers, &clock_of(d, &session.profile)?)?,
+        TierFormat::Lab => {
+            if tiers.len() != 1 {
+                bail!("a .lab file holds one tier; name one with --tier");
+            }
+            let labels = segments_to_labels(&tiers[0].segments, period_100ns(d, &session.profile)?, false)?;
+            write_lab_file(out, &labels)?;
+        }
+    }
+    Ok(tiers.into_iter().map(|t| t.name).collect())
 }
 
 /// Runs `export tiers`.
@@ -504,31 +610,14 @@ pub fn export_tiers(a: &ExportTiersArgs) -> Result<()> {
             .filter(|t| t.of(d).is_some())
             .collect()
     };
-    let mut tiers = Vec::with_capacity(wanted.len());
-    for t in &wanted {
-        let segs = t.of(d).ok_or_else(|| anyhow!("demonstration {} has no {} labels", d.id, t.name()))?;
-        tiers.push(Tier::new(t.name(), segs.to_vec()));
-    }
-    if tiers.is_empty() {
-        bail!("demonstration {} has no reference, hypothesis or truth labels to export", d.id);
-    }
-    match a.format {
-        TierFormat::Eaf => write_eaf_file(&a.out, &tiers, &clock_of(d, &session.profile)?)?,
-        TierFormat::Textgrid => write_textgrid_file(&a.out, &tiers, &clock_of(d, &session.profile)?)?,
-        TierFormat::Lab => {
-            if tiers.len() != 1 {
-                bail!("a .lab file holds one tier; name one with --tier");
-            }
-            let labels = segments_to_labels(&tiers[0].segments, period_100ns(d, &session.profile)?, false)?;
-            write_lab_file(&a.out, &labels)?;
-        }
-    }
-    let names: Vec<&str> = tiers.iter().map(|t| t.name.as_str()).collect();
+    let names = write_demo_tiers(&session, d, &wanted, a.format, &a.out)?;
     println!("wrote tiers {} of {} to {}", names.join(", "), d.id, show(&a.out));
     Ok(())
 }
 
-fn format_of(path: &Path, given: Option<TierFormat>) -> Result<TierFormat> {
+/// The format of a tier file: `given`, else from the extension
+/// (.eaf, .TextGrid, .lab or .rec).
+pub fn format_of(path: &Path, given: Option<TierFormat>) -> Result<TierFormat> {
     if let Some(f) = given {
         return Ok(f);
     }
@@ -541,36 +630,59 @@ fn format_of(path: &Path, given: Option<TierFormat>) -> Result<TierFormat> {
     }
 }
 
+/// The name [`read_tier_file`] gives the one tier of an HTK label file.
+pub const LAB_TIER: &str = "lab";
+
+/// Reads the tiers of a tier file, timed by demonstration `d`'s clock (an
+/// HTK label file gives one tier, named [`LAB_TIER`]).
+pub fn read_tier_file(session: &Session, d: &Demonstration, path: &Path, format: TierFormat) -> Result<Vec<Tier>> {
+    Ok(match format {
+        TierFormat::Eaf => read_eaf_file(path, &clock_of(d, &session.profile)?)?,
+        TierFormat::Textgrid => read_textgrid_file(path, &clock_of(d, &session.profile)?)?,
+        TierFormat::Lab => vec![Tier::new(LAB_TIER, read_lab_segments_file(path, period_100ns(d, &session.profile)?)?)],
+    })
+}
+
+/// Checks segments read from `file` can be demonstration `d`'s reference:
+/// not empty, every label a class of the session, covering its frames.
+pub fn check_reference(session: &Session, d: &Demonstration, segments: &[Segment], file: &str) -> Result<()> {
+    if segments.is_empty() {
+        bail!("{file}: the tier has no labelled segment");
+    }
+    if let Some(s) = segments.iter().find(|s| session.inventory.get(&s.label).is_none()) {
+        bail!("{file}: label {:?} (frames {}-{}) is not a class of the session", s.label, s.start, s.end);
+    }
+    check_segments(segments, d.frame_count()).map_err(|e| anyhow!("{file}: {e}"))?;
+    Ok(())
+}
+
 /// Runs `import tiers`.
 pub fn import_tiers(a: &ImportTiersArgs) -> Result<()> {
     let (mut session, i) = load_with_demo(&a.session, &a.demo)?;
     let file = show(&a.file);
     let segments = {
         let d = &session.demonstrations[i];
-        let pick = |tiers: Vec<Tier>| -> Result<Vec<Segment>> {
-            let names: Vec<String> = tiers.iter().map(|t| t.name.clone()).collect();
-            tiers.into_iter().find(|t| t.name == a.tier).map(|t| t.segments).ok_or_else(|| {
-                anyhow!(
-                    "{file}: no tier {:?} (it has: {})",
-                    a.tier,
-                    if names.is_empty() { "none".into() } else { names.join(", ") }
-                )
-            })
+        let format = format_of(&a.file, a.format)?;
+        let tiers = read_tier_file(&session, d, &a.file, format)?;
+        let names: Vec<String> = tiers.iter().map(|t| t.name.clone()).collect();
+        let found = if format == TierFormat::Lab {
+            tiers.into_iter().next()
+        } else {
+            tiers.into_iter().find(|t| t.name == a.tier)
         };
-        match format_of(&a.file, a.format)? {
-            TierFormat::Eaf => pick(read_eaf_file(&a.file, &clock_of(d, &session.profile)?)?)?,
-            TierFormat::Textgrid => pick(read_textgrid_file(&a.file, &clock_of(d, &session.profile)?)?)?,
-            TierFormat::Lab => read_lab_segments_file(&a.file, period_100ns(d, &session.profile)?)?,
+        let segments = found.map(|t| t.segments).ok_or_else(|| {
+            anyhow!(
+                "{file}: no tier {:?} (it has: {})",
+                a.tier,
+                if names.is_empty() { "none".into() } else { names.join(", ") }
+            )
+        })?;
+        if segments.is_empty() {
+            bail!("{file}: tier {:?} has no labelled segment", a.tier);
         }
+        check_reference(&session, d, &segments, &file)?;
+        segments
     };
-    if segments.is_empty() {
-        bail!("{file}: tier {:?} has no labelled segment", a.tier);
-    }
-    if let Some(s) = segments.iter().find(|s| session.inventory.get(&s.label).is_none()) {
-        bail!("{file}: label {:?} (frames {}-{}) is not a class of the session", s.label, s.start, s.end);
-    }
-    let frames = session.demonstrations[i].frame_count();
-    check_segments(&segments, frames).map_err(|e| anyhow!("{file}: {e}"))?;
     let n = segments.len();
     session.demonstrations[i].reference = Some(segments);
     session.validate()?;

@@ -9,7 +9,8 @@ pub mod sample_cmd;
 pub mod session_cmds;
 
 use anyhow::Result;
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
 
 /// Measures memory for benchmarks and load reports; the binary implements it
 /// with its global allocator.
@@ -37,16 +38,30 @@ impl MemoryProbe for NoProbe {
 
 /// Continuous grasp recognition from data-glove and tactile recordings.
 #[derive(Debug, Parser)]
-#[command(name = "grasplab", version, about, long_about = None)]
+#[command(name = "grasplab", version, about, long_about = None, args_conflicts_with_subcommands = true)]
 pub struct Cli {
     /// What to do; without a subcommand the desktop app opens.
     #[command(subcommand)]
     pub command: Option<Command>,
+    /// The app: a session folder to open (`grasplab DIR`, the same as `grasplab app DIR`).
+    #[arg(value_name = "DIR")]
+    pub session: Option<PathBuf>,
+}
+
+/// `grasplab app`.
+#[derive(Debug, Clone, Args)]
+pub struct AppArgs {
+    /// The session folder to open; without it the last session (if it still
+    /// loads), else the bundled sample.
+    #[arg(value_name = "DIR")]
+    pub session: Option<PathBuf>,
 }
 
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Open the desktop app (also what no subcommand does).
+    App(AppArgs),
     /// Simulate a corpus of glove demonstrations into a new session.
     Simulate(session_cmds::SimulateArgs),
     /// Train a model set on a session's training split.
@@ -85,6 +100,31 @@ pub fn run(cli: Cli, mem: &dyn MemoryProbe) -> Result<()> {
         Some(Command::Htk(a)) => htk::run(&a),
         Some(Command::Import(a)) => import_export::run_import(&a),
         Some(Command::Export(a)) => import_export::run_export(&a),
-        None => crate::ui::run_app(crate::ui::default_session_dir()),
+        Some(Command::App(a)) => crate::ui::run_app(a.session),
+        None => crate::ui::run_app(cli.session),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(args: &[&str]) -> Cli {
+        Cli::try_parse_from(args).unwrap_or_else(|e| panic!("{args:?}: {e}"))
+    }
+
+    #[test]
+    fn a_folder_opens_the_app_on_it_with_or_without_the_app_subcommand() {
+        let c = parse(&["grasplab", "some/session"]);
+        assert!(c.command.is_none());
+        assert_eq!(c.session, Some(PathBuf::from("some/session")));
+        match parse(&["grasplab", "app", "other"]).command {
+            Some(Command::App(a)) => assert_eq!(a.session, Some(PathBuf::from("other"))),
+            other => panic!("{other:?}"),
+        }
+        let c = parse(&["grasplab"]);
+        assert!(c.command.is_none() && c.session.is_none());
+        // Subcommands still win over the folder argument.
+        assert!(matches!(parse(&["grasplab", "sample"]).command, Some(Command::Sample(_))));
     }
 }

@@ -66,6 +66,13 @@ pub struct UserRecord {
     /// The recorded calibration poses, if kept.
     #[serde(default)]
     pub calibration_poses: Option<CalibrationPoses>,
+    /// The user's hand size relative to the reference skeleton
+    /// (`assets/hand_skeleton/`), e.g. 1.1 for a hand 10 % longer; the app
+    /// draws this user's hand scaled by it. None: not measured (drawn at 1).
+    /// Optional and left out of the file when absent, so sessions written
+    /// before it existed load unchanged and still read the same.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hand_scale: Option<f64>,
 }
 
 /// The label sequences prepared for a user before recording (thesis 5.1).

@@ -4,3 +4,4 @@
 
 pub mod hand3d;
 pub mod heatmap;
+pub mod user_hand;

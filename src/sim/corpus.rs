@@ -184,6 +184,7 @@ impl Corpus {
                 description: u.model.description.clone(),
                 calibration: Some(u.calibration.clone()),
                 calibration_poses: Some(u.poses.clone()),
+                hand_scale: Some(u.model.hand_scale),
             })
             .collect();
         s.demonstrations = self.demonstrations.clone();

@@ -6,6 +6,8 @@
 use std::path::PathBuf;
 
 use super::timeline::TimeView;
+use crate::cli::import_export::{DemoImport, TierFormat};
+use crate::model::Segment;
 
 /// One change requested by the UI.
 #[derive(Debug, Clone, PartialEq)]
@@ -42,4 +44,36 @@ pub enum Command {
     OpenSession(PathBuf),
     /// Close the error window.
     DismissError,
+    // The File menu (src/ui/file_menu.rs); `GraspApp::apply_file_command` handles these.
+    /// Drop the recent sessions whose folder no longer holds a session.
+    ForgetMissingRecent,
+    /// Show the CSV import dialog.
+    ShowImportDialog,
+    /// Add demonstrations (and new users) read by the import dialog to the open session.
+    ImportDemos(DemoImport),
+    /// Ask for a tier file (EAF, TextGrid, HTK label) and read it.
+    ImportTiersDialog,
+    /// Read a tier file for the shown demonstration and show its tiers.
+    OpenTierFile(PathBuf),
+    /// Replace a demonstration's reference labels.
+    ReplaceReference {
+        /// The demonstration's id.
+        demo: String,
+        /// The new reference.
+        segments: Vec<Segment>,
+    },
+    /// Show the tier export dialog.
+    ShowExportDialog,
+    /// Write the reference and hypothesis tiers of the shown demonstration
+    /// (into the file `dest`) or of every one (into the folder `dest`).
+    ExportTiers {
+        /// The file format.
+        format: TierFormat,
+        /// Every demonstration, else the shown one.
+        all: bool,
+        /// The file or folder.
+        dest: PathBuf,
+    },
+    /// Close the app (the settings are saved on the way out).
+    Quit,
 }

@@ -35,7 +35,11 @@ impl HandView {
 
     /// Draws the hand of `frame`.
     pub fn ui(&mut self, ui: &mut egui::Ui, loaded: &LoadedSession, demo: &Demonstration, frame: usize) {
-        ui.strong("Hand");
+        let user_hand = loaded.hands.get(&demo.user);
+        ui.horizontal(|ui| {
+            ui.strong("Hand");
+            ui.label(format!("{}: {}", demo.user, user_hand.caption()));
+        });
         let size = ui.available_size().max(egui::vec2(60.0, 60.0));
         let (rect, response) = ui.allocate_exact_size(size, egui::Sense::drag());
         ui.painter().rect_filled(rect, egui::CornerRadius::same(2), BACKGROUND);
@@ -52,7 +56,7 @@ impl HandView {
         }
         match &self.scene {
             Some(scene) => {
-                let geometry = loaded.skeleton.forward_kinematics(&loaded.pose_at(demo, frame));
+                let geometry = user_hand.skeleton.forward_kinematics(&loaded.pose_at(demo, frame));
                 let colors: Vec<egui::Color32> = loaded
                     .pads_at(demo, frame)
                     .iter()

@@ -10,6 +10,7 @@ use crate::data::{Calibration, Demonstration, Session};
 use crate::experiment::pipeline;
 use crate::model::score::{Counts, ErrorRecord};
 use crate::render::heatmap::{PadReading, PalmarLayout};
+use crate::render::user_hand::UserHands;
 use crate::sim::hand::{HandPose, HandSkeleton};
 
 /// Train or test, as the session's split says.
@@ -33,6 +34,8 @@ pub struct LoadedSession {
     pub skeleton: HandSkeleton,
     /// The heatmap layout of that hand.
     pub layout: PalmarLayout,
+    /// Each user's hand: the skeleton scaled by their hand size (both views draw it).
+    pub hands: UserHands,
     /// Hypothesis-vs-reference counts per demonstration (none without a hypothesis).
     pub counts: Vec<Option<Counts>>,
     /// The located errors per demonstration id.
@@ -65,7 +68,8 @@ impl LoadedSession {
             errors.entry(e.utterance.clone()).or_default().push(e);
         }
         let calibrations = session.users.iter().map(|u| (u.id.clone(), session.calibration_for(&u.id))).collect();
-        Self { dir, session, skeleton, layout, counts, errors, calibrations }
+        let hands = UserHands::new(&skeleton, &session.users);
+        Self { dir, session, skeleton, layout, hands, counts, errors, calibrations }
     }
 
     /// The demonstration's split tag.

@@ -5,15 +5,21 @@
 //! - [`browser`]: users and demonstrations, train/test tags, error counts;
 //! - [`tactile`]: the pad heatmap; [`hand_view`]: the 3D hand;
 //! - [`timeline`]: the coloured reference and hypothesis tiers, the ruler, the playhead;
-//! - [`playback`]: play/pause, speed, stepping; [`shortcuts`]: every key in one table.
+//! - [`playback`]: play/pause, speed, stepping; [`shortcuts`]: every key in one table;
+//! - [`file_menu`]: the File menu; [`import_dialog`], [`tier_files`]: CSV and tier
+//!   import, tier export; [`settings`]: what persists between runs.
 
 pub mod browser;
 pub mod commands;
+pub mod file_menu;
 pub mod hand_view;
+pub mod import_dialog;
 pub mod loaded;
 pub mod playback;
+pub mod settings;
 pub mod shortcuts;
 pub mod tactile;
+pub mod tier_files;
 pub mod timeline;
 
 use std::path::{Path, PathBuf};
@@ -39,16 +45,21 @@ pub fn default_session_dir() -> PathBuf {
     }
 }
 
-/// Opens the app window on `session_dir` and runs until it is closed.
-pub fn run_app(session_dir: PathBuf) -> anyhow::Result<()> {
+/// Opens the app window and runs until it is closed: on `session_dir` when
+/// given, else on the last session if it still loads, else on the bundled sample.
+pub fn run_app(session_dir: Option<PathBuf>) -> anyhow::Result<()> {
     let options = eframe::NativeOptions {
         renderer: eframe::Renderer::Glow,
         depth_buffer: 24,
         viewport: egui::ViewportBuilder::default().with_inner_size(INITIAL_SIZE).with_title("grasplab"),
         ..Default::default()
     };
-    eframe::run_native("grasplab", options, Box::new(move |cc| Ok(Box::new(GraspApp::new(cc, Some(&session_dir))))))
-        .map_err(|e| anyhow::anyhow!("the app window: {e}"))
+    eframe::run_native(
+        "grasplab",
+        options,
+        Box::new(move |cc| Ok(Box::new(GraspApp::start(cc, session_dir.as_deref())))),
+    )
+    .map_err(|e| anyhow::anyhow!("the app window: {e}"))
 }
 
 /// The app.
@@ -63,12 +74,23 @@ pub struct GraspApp {
     show_help: bool,
     error: Option<String>,
     commands: Vec<Command>,
+    files: file_menu::FileState,
 }
 
 impl GraspApp {
     /// The app on eframe's context, opening `session_dir` if given (a session
     /// that cannot be read shows an error window; the app carries on without it).
+    /// The settings come from eframe's storage.
     pub fn new(cc: &eframe::CreationContext<'_>, session_dir: Option<&Path>) -> Self {
+        Self::with_settings(cc, settings::Settings::from_storage(cc.storage), session_dir)
+    }
+
+    /// As [`GraspApp::new`] with these settings (recent sessions, speed).
+    pub fn with_settings(
+        cc: &eframe::CreationContext<'_>,
+        settings: settings::Settings,
+        session_dir: Option<&Path>,
+    ) -> Self {
         cc.egui_ctx.set_visuals(egui::Visuals::dark());
         let mut app = Self {
             loaded: None,
@@ -81,7 +103,9 @@ impl GraspApp {
             show_help: false,
             error: None,
             commands: Vec::new(),
+            files: file_menu::FileState::new(settings),
         };
+        app.playback.set_speed(app.files.settings.speed);
         if let Some(dir) = session_dir {
             app.open(dir);
         }
@@ -133,8 +157,12 @@ impl GraspApp {
             Ok(l) => {
                 self.loaded = Some(l);
                 self.select(0);
+                self.files.settings.remember(dir);
             }
-            Err(e) => self.error = Some(format!("{e:#}")),
+            Err(e) => {
+                self.error = Some(format!("{e:#}"));
+                self.files.error_title = "Could not open the session";
+            }
         }
     }
 
@@ -203,21 +231,75 @@ impl GraspApp {
             }
             Command::OpenSession(dir) => self.open(&dir),
             Command::DismissError => self.error = None,
+            c @ (Command::ImportDemos(_) | Command::ReplaceReference { .. }) => self.edit_session(c),
+            c @ (Command::ForgetMissingRecent
+            | Command::ShowImportDialog
+            | Command::ImportTiersDialog
+            | Command::OpenTierFile(_)
+            | Command::ShowExportDialog
+            | Command::ExportTiers { .. }
+            | Command::Quit) => self.apply_file_command(c),
+        }
+    }
+
+    /// The commands that change the open session's data: demonstrations
+    /// imported from CSV, a reference replaced from a tier file. Each is
+    /// applied to a copy that must validate, so a failed one changes
+    /// nothing; the session is then re-derived (scores, hands). In memory
+    /// only: saving is the File menu's Save.
+    fn edit_session(&mut self, command: Command) {
+        let Some(l) = &self.loaded else { return };
+        let dir = l.dir.clone();
+        let mut session = l.session.clone();
+        let mut select = None;
+        let outcome = match command {
+            Command::ImportDemos(import) => {
+                let n = import.demos.len();
+                select = Some(session.demonstrations.len());
+                import.apply_to(&mut session);
+                Ok(format!("imported {n} demonstrations (not saved yet)"))
+            }
+            Command::ReplaceReference { demo, segments } => {
+                match session.demonstrations.iter().position(|d| d.id == demo) {
+                    Some(i) => {
+                        session.demonstrations[i].reference = Some(segments);
+                        select = Some(i);
+                        Ok(format!("replaced the reference labels of {demo} (not saved yet)"))
+                    }
+                    None => Err(format!("the session has no demonstration {demo:?}")),
+                }
+            }
+            _ => return,
+        };
+        match outcome.and_then(|msg| session.validate().map(|()| msg).map_err(|e| e.to_string())) {
+            Ok(msg) => {
+                self.loaded = Some(LoadedSession::from_session(dir, session));
+                if let Some(i) = select {
+                    self.select(i);
+                }
+                self.files.status = Some(msg);
+            }
+            Err(e) => {
+                self.error = Some(e);
+                self.files.error_title = "The change was not made";
+            }
         }
     }
 
     fn top_bar(&self, ui: &mut egui::Ui, commands: &mut Vec<Command>) {
-        ui.horizontal(|ui| {
+        egui::MenuBar::new().ui(ui, |ui| {
             ui.strong("grasplab");
-            if ui.button("Open session…").on_hover_text("Ctrl+O").clicked() {
-                commands.push(Command::OpenSessionDialog);
-            }
+            file_menu::file_menu_ui(ui, &self.files.entries, &self.files.settings.recent, commands);
             if ui.button("Help").on_hover_text("F1: the shortcuts").clicked() {
                 commands.push(Command::ToggleHelp);
             }
             if let Some(l) = &self.loaded {
                 ui.separator();
                 ui.label(l.dir.display().to_string());
+            }
+            if let Some(status) = &self.files.status {
+                ui.separator();
+                ui.weak(status);
             }
         });
     }
@@ -308,7 +390,7 @@ impl eframe::App for GraspApp {
             commands.push(Command::ToggleHelp);
         }
         if let Some(message) = &self.error {
-            egui::Window::new("Could not open the session").collapsible(false).resizable(false).show(&ctx, |ui| {
+            egui::Window::new(self.files.error_title).collapsible(false).resizable(false).show(&ctx, |ui| {
                 ui.label(message);
                 if ui.button("OK").clicked() {
                     commands.push(Command::DismissError);
@@ -316,8 +398,17 @@ impl eframe::App for GraspApp {
             });
         }
 
+        self.files_ui(&ctx, &mut commands);
+
         for c in commands {
             self.apply(c);
         }
+        if self.files.quit {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
+    }
+
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        self.settings().to_storage(storage);
     }
 }

@@ -81,6 +81,7 @@ pub fn table() -> Vec<Shortcut> {
             command: Command::OpenSessionDialog,
             description: "Open a session folder",
         },
+        Shortcut { keys: sc(Modifiers::COMMAND, Key::Q), command: Command::Quit, description: "Quit" },
         Shortcut {
             keys: sc(Modifiers::NONE, Key::F1),
             command: Command::ToggleHelp,

@@ -17,5 +17,6 @@ pub fn tactile_ui(ui: &mut egui::Ui, loaded: &LoadedSession, demo: &Demonstratio
         }
     });
     let readings = loaded.pads_at(demo, frame);
-    heatmap_ui(ui, &loaded.layout, &readings);
+    // The user's own hand, at the scale shared by all users (see render::user_hand).
+    heatmap_ui(ui, &loaded.hands.get(&demo.user).layout, &readings);
 }

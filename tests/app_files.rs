@@ -1,0 +1,258 @@
+//! The app's File menu, import dialog, tier import/export and settings,
+//! driven through AccessKit with egui_kittest. rfd's native dialogs cannot
+//! run here: the tests set what a dialog would pick (the import dialog's
+//! files) or push the command the dialog's answer becomes.
+
+use std::path::{Path, PathBuf};
+
+use egui_kittest::kittest::Queryable;
+use egui_kittest::Harness;
+use grasplab::data::Session;
+use grasplab::ui::file_menu::{entry_labels, file_menu_entries, recent_label, FORGET_MISSING, OPEN_RECENT};
+use grasplab::ui::settings::{absolute, Settings};
+use grasplab::ui::{Command, GraspApp};
+
+fn sample() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("sessions/sample")
+}
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/import").join(name)
+}
+
+fn harness_with(settings: Settings, dir: Option<PathBuf>) -> Harness<'static, GraspApp> {
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1280.0, 860.0))
+        .build_eframe(move |cc| GraspApp::with_settings(cc, settings, dir.as_deref()));
+    h.run();
+    h
+}
+
+fn harness() -> Harness<'static, GraspApp> {
+    harness_with(Settings::default(), Some(sample()))
+}
+
+/// A small session of its own (two demonstrations of the sample) in a temp folder.
+fn small_session() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut s = Session::load(&sample()).expect("sample");
+    s.demonstrations.truncate(2);
+    let keep: Vec<String> = s.demonstrations.iter().map(|d| d.id.clone()).collect();
+    s.split.train.retain(|id| keep.contains(id));
+    s.split.test.retain(|id| keep.contains(id));
+    s.name = "small".into();
+    s.save(dir.path()).expect("saves");
+    dir
+}
+
+fn apply(h: &mut Harness<'static, GraspApp>, c: Command) {
+    h.state_mut().apply(c);
+    h.run();
+}
+
+#[test]
+fn the_file_menu_has_its_entries() {
+    let mut h = harness();
+    h.get_by_label("File").click();
+    h.run();
+    let labels = entry_labels(&file_menu_entries());
+    for label in ["Open session…", OPEN_RECENT, "Import CSV…", "Export tiers…", "Quit"] {
+        assert!(labels.contains(&label), "{label}");
+    }
+    for label in &labels {
+        h.get_by_label(label);
+    }
+    // The recent list holds the sample, opened at start.
+    h.get_by_label(OPEN_RECENT).hover();
+    h.run();
+    h.get_by_label(&recent_label(&absolute(&sample())));
+    // Import CSV… opens the dialog.
+    h.get_by_label("Import CSV…").click();
+    h.run();
+    assert!(h.state().import_dialog().open);
+    h.get_by_label("Choose mapping…");
+}
+
+#[test]
+fn opening_a_recent_session_and_forgetting_missing_ones() {
+    let small = small_session();
+    let mut h = harness();
+    apply(&mut h, Command::OpenSession(small.path().to_path_buf()));
+    assert_eq!(h.state().session().map(|l| l.session.name.as_str()), Some("small"));
+    let recent = h.state().settings().recent;
+    assert_eq!(recent, vec![absolute(small.path()), absolute(&sample())]);
+
+    // What the recent submenu's entry pushes.
+    apply(&mut h, Command::OpenSession(recent[1].clone()));
+    let s = h.state();
+    assert_eq!(s.session().map(|l| l.session.demonstrations.len()), Some(16));
+    assert_eq!(s.selected(), 0, "opens on its first demonstration");
+    assert_eq!(s.settings().recent[0], absolute(&sample()));
+    assert_eq!(s.settings().last_session, Some(absolute(&sample())));
+
+    // A folder that is gone is shown as missing, then forgotten.
+    let gone = absolute(small.path());
+    drop(small);
+    assert!(recent_label(&gone).ends_with("(missing)"));
+    h.get_by_label("File").click();
+    h.run();
+    h.get_by_label(OPEN_RECENT).hover();
+    h.run();
+    h.get_by_label(&recent_label(&gone));
+    h.get_by_label(FORGET_MISSING).click();
+    h.run();
+    assert_eq!(h.state().settings().recent, vec![absolute(&sample())]);
+}
+
+#[test]
+fn the_import_dialog_previews_a_csv_and_imports_it() {
+    let mut h = harness();
+    apply(&mut h, Command::ShowImportDialog);
+    {
+        let d = h.state_mut().import_dialog_mut();
+        d.set_mapping(fixture("header.json"));
+        d.set_files(vec![fixture("header.csv")]);
+        d.user = "NewUser".into();
+        d.labels = "PoS".into();
+    }
+    h.run();
+    // The preview: the mapped channels and their transformed values.
+    h.get_by_label_contains("(3 frames)");
+    for channel in ["index_mpj", "index_pij", "tac_index_tip", "tac_thumb_tip"] {
+        h.get_by_label(channel);
+    }
+    h.get_by_label("4000"); // 4095 - 95 on the inverted pad, row 3
+    h.get_by_label("(new user)");
+
+    h.get_by_label("Import").click();
+    h.run();
+    let app = h.state();
+    assert!(app.error().is_none(), "{:?}", app.error());
+    let s = &app.session().expect("session").session;
+    assert_eq!(s.demonstrations.len(), 17);
+    let d = s.demonstration("header").expect("imported as its file name");
+    assert_eq!(d.user, "NewUser");
+    assert_eq!(d.frame_count(), 3);
+    assert_eq!(d.transcription, ["PoS", "RLS"]);
+    assert!(s.user("NewUser").is_some(), "the new user is added");
+    assert_eq!(app.selected_id(), Some("header"), "the imported demonstration is shown");
+    assert!(!app.import_dialog().open);
+    assert!(app.status().is_some_and(|m| m.contains("imported 1 demonstrations")), "{:?}", app.status());
+}
+
+#[test]
+fn a_malformed_csv_shows_its_place_and_changes_nothing() {
+    let mut h = harness();
+    let before = h.state().session().expect("sample").session.clone();
+    apply(&mut h, Command::ShowImportDialog);
+    {
+        let d = h.state_mut().import_dialog_mut();
+        d.set_mapping(fixture("irregular.json"));
+        d.set_files(vec![fixture("bad_cell.csv")]);
+    }
+    h.run();
+    h.get_by_label_contains("bad_cell.csv:4: column mpj: \"oops\" is not a number");
+
+    // The first file reads, the second does not: Import refuses both.
+    {
+        let d = h.state_mut().import_dialog_mut();
+        d.set_files(vec![fixture("irregular.csv"), fixture("bad_cell.csv")]);
+    }
+    h.run();
+    h.get_by_label_contains("(5 frames)");
+    h.get_by_label("Import").click();
+    h.run();
+    let app = h.state();
+    assert!(app.import_dialog().open, "the dialog stays open with the error");
+    let e = app.import_dialog().error.clone().unwrap_or_default();
+    assert!(e.contains("bad_cell.csv:4: column mpj"), "{e}");
+    h.get_by_label_contains("bad_cell.csv:4: column mpj");
+    assert_eq!(app.session().map(|l| &l.session), Some(&before), "the session is unchanged");
+}
+
+#[test]
+fn tiers_export_and_import_through_commands() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut h = harness();
+    let out = dir.path().join("one.eaf");
+    apply(
+        &mut h,
+        Command::ExportTiers { format: grasplab::cli::import_export::TierFormat::Eaf, all: false, dest: out.clone() },
+    );
+    assert!(out.is_file(), "{:?}", h.state().error());
+    apply(
+        &mut h,
+        Command::ExportTiers {
+            format: grasplab::cli::import_export::TierFormat::Textgrid,
+            all: true,
+            dest: dir.path().join("all"),
+        },
+    );
+    assert_eq!(std::fs::read_dir(dir.path().join("all")).map(|d| d.count()).unwrap_or(0), 16);
+
+    // A TextGrid whose reference tier is the demonstration's hypothesis.
+    let (demo, hyp, clock) = {
+        let l = h.state().session().expect("sample");
+        let d = &l.session.demonstrations[0];
+        let hyp = d.hypothesis.as_ref().expect("hypothesis").segments.clone();
+        let clock = grasplab::cli::import_export::clock_of(d, &l.session.profile).expect("clock");
+        (d.id.clone(), hyp, clock)
+    };
+    let tg = dir.path().join("fixed.TextGrid");
+    let tiers = [grasplab::formats::Tier::new("reference", hyp.clone())];
+    grasplab::formats::textgrid::write_textgrid_file(&tg, &tiers, &clock).expect("writes");
+    apply(&mut h, Command::OpenTierFile(tg));
+    assert!(h.state().tier_import_dialog().is_some(), "{:?}", h.state().error());
+    h.get_by_label_contains("reference (5 segments)");
+    h.get_by_label("Replace the reference").click();
+    h.run();
+    let app = h.state();
+    let l = app.session().expect("session");
+    let d = l.session.demonstration(&demo).expect("demo");
+    let got: Vec<(&str, usize, usize)> =
+        d.reference.iter().flatten().map(|s| (s.label.as_str(), s.start, s.end)).collect();
+    let want: Vec<(&str, usize, usize)> = hyp.iter().map(|s| (s.label.as_str(), s.start, s.end)).collect();
+    assert_eq!(got, want);
+    assert_eq!(l.counts[0].map(|c| c.s + c.d + c.i), Some(0), "the hypothesis now matches its reference");
+    assert!(app.tier_import_dialog().is_none());
+}
+
+#[test]
+fn settings_round_trip_and_the_start_falls_back_to_the_sample() {
+    let small = small_session();
+    let mut h = harness();
+    apply(&mut h, Command::SetSpeed(2.0));
+    apply(&mut h, Command::OpenSession(small.path().to_path_buf()));
+    let saved = h.state().settings();
+    assert_eq!(saved.speed, 2.0);
+    assert_eq!(saved.last_session, Some(absolute(small.path())));
+
+    // Through JSON, as eframe's storage keeps it.
+    let restored = Settings::from_json(&saved.to_json()).expect("parses");
+    assert_eq!(restored, saved);
+
+    // A start without a folder opens the last session, at the saved speed.
+    let mut h2 = harness_with(restored.clone(), None);
+    h2.state_mut().open_at_start(None);
+    h2.run();
+    assert_eq!(h2.state().session().map(|l| l.session.name.as_str()), Some("small"));
+    assert_eq!(h2.state().playback().speed, 2.0);
+
+    // When it no longer loads, the bundled sample opens instead.
+    drop(small);
+    let mut h3 = harness_with(restored, None);
+    h3.state_mut().open_at_start(None);
+    h3.run();
+    assert_eq!(h3.state().session().map(|l| l.session.name.as_str()), Some("sample"));
+    assert!(h3.state().error().is_none());
+    assert!(h3.state().status().is_some_and(|m| m.contains("no longer opens")));
+}
+
+#[test]
+fn quit_closes_and_the_hand_view_shows_the_users_hand_size() {
+    let mut h = harness();
+    // The sample's User1 has a measured hand scale of 1.09.
+    h.get_by_label_contains("User1: hand size x1.09");
+    apply(&mut h, Command::Quit);
+    assert!(h.state().quit_requested());
+}
