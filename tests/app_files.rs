@@ -59,15 +59,17 @@ fn the_file_menu_has_its_entries() {
     for label in ["Open session…", OPEN_RECENT, "Import CSV…", "Export tiers…", "Quit"] {
         assert!(labels.contains(&label), "{label}");
     }
+    // (By "contains": an entry's accessible name includes its shortcut.)
     for label in &labels {
-        h.get_by_label(label);
+        h.get_by_label_contains(label);
     }
     // The recent list holds the sample, opened at start.
-    h.get_by_label(OPEN_RECENT).hover();
+    h.get_by_label_contains(OPEN_RECENT).hover();
     h.run();
-    h.get_by_label(&recent_label(&absolute(&sample())));
+    // (As a button: the top bar shows the same path as a label.)
+    h.get_by_role_and_label(egui::accesskit::Role::Button, &recent_label(&absolute(&sample())));
     // Import CSV… opens the dialog.
-    h.get_by_label("Import CSV…").click();
+    h.get_by_label_contains("Import CSV…").click();
     h.run();
     assert!(h.state().import_dialog().open);
     h.get_by_label("Choose mapping…");
@@ -96,7 +98,7 @@ fn opening_a_recent_session_and_forgetting_missing_ones() {
     assert!(recent_label(&gone).ends_with("(missing)"));
     h.get_by_label("File").click();
     h.run();
-    h.get_by_label(OPEN_RECENT).hover();
+    h.get_by_label_contains(OPEN_RECENT).hover();
     h.run();
     h.get_by_label(&recent_label(&gone));
     h.get_by_label(FORGET_MISSING).click();

@@ -58,10 +58,15 @@ fn the_real_window_shows_the_hand_and_the_four_segment_colours() {
     }
     let shot: PathBuf = Path::new(env!("CARGO_TARGET_TMPDIR")).join("app_window.png");
     let _ = std::fs::remove_file(&shot);
+    // Fresh persisted settings: no last session, so the start opens the sample,
+    // and the developer's own settings are neither read nor overwritten.
+    let data_home = Path::new(env!("CARGO_TARGET_TMPDIR")).join("app_window_data");
+    let _ = std::fs::remove_dir_all(&data_home);
     let mut child = Command::new("xvfb-run")
         .args(["-a", "-s", "-screen 0 1280x900x24", env!("CARGO_BIN_EXE_grasplab")])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .env("EFRAME_SCREENSHOT_TO", &shot)
+        .env("XDG_DATA_HOME", &data_home)
         .env("LIBGL_ALWAYS_SOFTWARE", "1")
         .stdin(Stdio::null())
         .spawn()

@@ -146,8 +146,11 @@ pub struct FileState {
     pub status: Option<String>,
     /// The error window's title.
     pub error_title: &'static str,
-    /// Quit was chosen: the window closes after this frame.
+    /// Quit was chosen: the window is told to close at the end of the frame.
     pub quit: bool,
+    /// The window was told to close (once: a close request every frame
+    /// would keep egui repainting).
+    pub quitting: bool,
 }
 
 impl FileState {
@@ -162,6 +165,7 @@ impl FileState {
             status: None,
             error_title: "Could not open the session",
             quit: false,
+            quitting: false,
         }
     }
 }
@@ -221,9 +225,9 @@ impl GraspApp {
         self.files.status.as_deref()
     }
 
-    /// Whether Quit was chosen.
+    /// Whether Quit was chosen (the window has been or is about to be told to close).
     pub fn quit_requested(&self) -> bool {
-        self.files.quit
+        self.files.quit || self.files.quitting
     }
 
     fn file_error(&mut self, title: &'static str, message: String) {

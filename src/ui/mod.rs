@@ -262,8 +262,8 @@ impl GraspApp {
             Command::ReplaceReference { demo, segments } => {
                 match session.demonstrations.iter().position(|d| d.id == demo) {
                     Some(i) => {
+                        // The shown demonstration stays shown, at the same frame.
                         session.demonstrations[i].reference = Some(segments);
-                        select = Some(i);
                         Ok(format!("replaced the reference labels of {demo} (not saved yet)"))
                     }
                     None => Err(format!("the session has no demonstration {demo:?}")),
@@ -403,8 +403,9 @@ impl eframe::App for GraspApp {
         for c in commands {
             self.apply(c);
         }
-        if self.files.quit {
+        if std::mem::take(&mut self.files.quit) {
             ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+            self.files.quitting = true;
         }
     }
 

@@ -175,7 +175,8 @@ impl TierImportDialog {
         let mut open = true;
         let mut done = false;
         egui::Window::new("Import tiers").open(&mut open).collapsible(false).show(ctx, |ui| {
-            ui.label(format!("{} → reference labels of {}", self.path.display(), self.demo));
+            // Plain ASCII: egui's default fonts have no arrow glyph.
+            ui.label(format!("{}: its tier replaces the reference labels of {}", self.path.display(), self.demo));
             for (k, t) in self.tiers.iter().enumerate() {
                 let labels: Vec<&str> = t.segments.iter().take(12).map(|s| s.label.as_str()).collect();
                 let text = format!("{} ({} segments): {}", t.name, t.segments.len(), labels.join(" "));
