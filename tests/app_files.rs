@@ -45,6 +45,23 @@ fn small_session() -> tempfile::TempDir {
     dir
 }
 
+/// eframe's storage in memory.
+#[derive(Default)]
+struct MemoryStorage(std::collections::HashMap<String, String>);
+
+impl eframe::Storage for MemoryStorage {
+    fn get_string(&self, key: &str) -> Option<String> {
+        self.0.get(key).cloned()
+    }
+    fn set_string(&mut self, key: &str, value: String) {
+        self.0.insert(key.into(), value);
+    }
+    fn remove_string(&mut self, key: &str) {
+        self.0.remove(key);
+    }
+    fn flush(&mut self) {}
+}
+
 fn apply(h: &mut Harness<'static, GraspApp>, c: Command) {
     h.state_mut().apply(c);
     h.run();
@@ -229,9 +246,12 @@ fn settings_round_trip_and_the_start_falls_back_to_the_sample() {
     assert_eq!(saved.speed, 2.0);
     assert_eq!(saved.last_session, Some(absolute(small.path())));
 
-    // Through JSON, as eframe's storage keeps it.
-    let restored = Settings::from_json(&saved.to_json()).expect("parses");
+    // Through eframe's storage, as the app saves itself on the way out.
+    let mut storage = MemoryStorage::default();
+    eframe::App::save(h.state_mut(), &mut storage);
+    let restored = Settings::from_storage(Some(&storage));
     assert_eq!(restored, saved);
+    assert!(storage.0.get(grasplab::ui::settings::SETTINGS_KEY).is_some_and(|v| v.contains("\"speed\":2")));
 
     // A start without a folder opens the last session, at the saved speed.
     let mut h2 = harness_with(restored.clone(), None);
