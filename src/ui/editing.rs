@@ -219,7 +219,10 @@ impl GraspApp {
         let Some(l) = &self.loaded else { return };
         match recovery::read(&l.dir) {
             Ok(found) => self.recovery_offer = found,
-            Err(e) => self.error = Some(format!("{e}\n\nThe file was left as it is.")),
+            Err(e) => {
+                self.error = Some(format!("{e}\n\nThe file was left as it is."));
+                self.files.error_title = "Could not read the recovery file";
+            }
         }
     }
 
@@ -247,6 +250,7 @@ impl GraspApp {
     pub(super) fn save_to(&mut self, dir: &Path) -> bool {
         let Some(l) = &mut self.loaded else { return false };
         if let Err(e) = l.session.save(dir) {
+            self.files.error_title = "Could not save the session";
             self.error = Some(format!(
                 "Could not save the session to {}:\n{e}\n\nThe files on disk are as they were; your edits are still \
                  here and in the recovery file.",

@@ -11,7 +11,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::data::{Demonstration, Hypothesis, ModelSetRecord, RecognitionResult, Session, Split};
+use crate::data::{Demonstration, Hypothesis, ModelSetRecord, RecognitionResult, Session, Split, UserRecord};
 use crate::model::Segment;
 
 /// One part of a session that changes as a whole.
@@ -30,6 +30,8 @@ pub enum Slot {
     Results,
     /// The train/test split.
     Split,
+    /// The users.
+    Users,
 }
 
 /// The value of a [`Slot`].
@@ -48,6 +50,8 @@ pub enum Value {
     Results(Vec<RecognitionResult>),
     /// A split.
     Split(Split),
+    /// Users.
+    Users(Vec<UserRecord>),
 }
 
 /// Why a change could not be applied.
@@ -74,6 +78,7 @@ impl Slot {
             Slot::ModelSets => "the model sets".into(),
             Slot::Results => "the recognition results".into(),
             Slot::Split => "the train/test split".into(),
+            Slot::Users => "the users".into(),
         }
     }
 
@@ -95,6 +100,7 @@ impl Slot {
             Slot::ModelSets => Value::ModelSets(session.model_sets.clone()),
             Slot::Results => Value::Results(session.results.clone()),
             Slot::Split => Value::Split(session.split.clone()),
+            Slot::Users => Value::Users(session.users.clone()),
         })
     }
 
@@ -126,6 +132,7 @@ impl Slot {
             (Slot::ModelSets, Value::ModelSets(v)) => session.model_sets = v,
             (Slot::Results, Value::Results(v)) => session.results = v,
             (Slot::Split, Value::Split(v)) => session.split = v,
+            (Slot::Users, Value::Users(v)) => session.users = v,
             _ => return Err(wrong()),
         }
         Ok(())
@@ -158,6 +165,64 @@ impl Patch {
         let before = slot.read(session)?;
         Ok(Self { slot, before, after })
     }
+}
+
+/// The patches that turn `old` into `new`: users, split, model sets and
+/// results as wholes; per demonstration its reference and hypothesis, or the
+/// whole demonstration when it was added, removed or changed otherwise.
+pub fn diff(old: &Session, new: &Session) -> Vec<Patch> {
+    let mut out = Vec::new();
+    let mut whole = |slot: Slot, before: Value, after: Value| {
+        if before != after {
+            out.push(Patch { slot, before, after });
+        }
+    };
+    whole(Slot::Users, Value::Users(old.users.clone()), Value::Users(new.users.clone()));
+    for d in &new.demonstrations {
+        match old.demonstration(&d.id) {
+            None => whole(
+                Slot::Demonstration(d.id.clone()),
+                Value::Demonstration(None),
+                Value::Demonstration(Some(Box::new(d.clone()))),
+            ),
+            Some(o) => {
+                let mut o2 = o.clone();
+                o2.reference = d.reference.clone();
+                o2.hypothesis = d.hypothesis.clone();
+                if o2 != *d {
+                    whole(
+                        Slot::Demonstration(d.id.clone()),
+                        Value::Demonstration(Some(Box::new(o.clone()))),
+                        Value::Demonstration(Some(Box::new(d.clone()))),
+                    );
+                    continue;
+                }
+                whole(
+                    Slot::Reference(d.id.clone()),
+                    Value::Segments(o.reference.clone()),
+                    Value::Segments(d.reference.clone()),
+                );
+                whole(
+                    Slot::Hypothesis(d.id.clone()),
+                    Value::Hypothesis(o.hypothesis.clone()),
+                    Value::Hypothesis(d.hypothesis.clone()),
+                );
+            }
+        }
+    }
+    for o in &old.demonstrations {
+        if new.demonstration(&o.id).is_none() {
+            whole(
+                Slot::Demonstration(o.id.clone()),
+                Value::Demonstration(Some(Box::new(o.clone()))),
+                Value::Demonstration(None),
+            );
+        }
+    }
+    whole(Slot::Split, Value::Split(old.split.clone()), Value::Split(new.split.clone()));
+    whole(Slot::ModelSets, Value::ModelSets(old.model_sets.clone()), Value::ModelSets(new.model_sets.clone()));
+    whole(Slot::Results, Value::Results(old.results.clone()), Value::Results(new.results.clone()));
+    out
 }
 
 /// One undoable step: what the user did, as patches applied in order.

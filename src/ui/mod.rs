@@ -7,19 +7,25 @@
 //! - [`timeline`]: the coloured reference and hypothesis tiers, the ruler, the playhead;
 //! - [`playback`]: play/pause, speed, stepping; [`shortcuts`]: every key in one table;
 //! - [`editing`], [`history`], [`recovery`]: label correction with undo, redo and
-//!   a recovery file; [`inspector`]: the table of recognition errors.
+//!   a recovery file; [`inspector`]: the table of recognition errors;
+//! - [`file_menu`]: the File menu; [`import_dialog`], [`tier_files`]: CSV and tier
+//!   import, tier export; [`settings`]: what persists between runs.
 
 pub mod browser;
 pub mod commands;
 pub mod editing;
+pub mod file_menu;
 pub mod hand_view;
 pub mod history;
+pub mod import_dialog;
 pub mod inspector;
 pub mod loaded;
 pub mod playback;
 pub mod recovery;
+pub mod settings;
 pub mod shortcuts;
 pub mod tactile;
+pub mod tier_files;
 pub mod timeline;
 
 use std::path::{Path, PathBuf};
@@ -48,16 +54,21 @@ pub fn default_session_dir() -> PathBuf {
     }
 }
 
-/// Opens the app window on `session_dir` and runs until it is closed.
-pub fn run_app(session_dir: PathBuf) -> anyhow::Result<()> {
+/// Opens the app window and runs until it is closed: on `session_dir` when
+/// given, else on the last session if it still loads, else on the bundled sample.
+pub fn run_app(session_dir: Option<PathBuf>) -> anyhow::Result<()> {
     let options = eframe::NativeOptions {
         renderer: eframe::Renderer::Glow,
         depth_buffer: 24,
         viewport: egui::ViewportBuilder::default().with_inner_size(INITIAL_SIZE).with_title("grasplab"),
         ..Default::default()
     };
-    eframe::run_native("grasplab", options, Box::new(move |cc| Ok(Box::new(GraspApp::new(cc, Some(&session_dir))))))
-        .map_err(|e| anyhow::anyhow!("the app window: {e}"))
+    eframe::run_native(
+        "grasplab",
+        options,
+        Box::new(move |cc| Ok(Box::new(GraspApp::start(cc, session_dir.as_deref())))),
+    )
+    .map_err(|e| anyhow::anyhow!("the app window: {e}"))
 }
 
 /// The app.
@@ -93,12 +104,23 @@ pub struct GraspApp {
     selection: Option<(f64, f64)>,
     /// The context of the last frame (to close the window after a question).
     ctx: Option<egui::Context>,
+    files: file_menu::FileState,
 }
 
 impl GraspApp {
     /// The app on eframe's context, opening `session_dir` if given (a session
     /// that cannot be read shows an error window; the app carries on without it).
+    /// The settings come from eframe's storage.
     pub fn new(cc: &eframe::CreationContext<'_>, session_dir: Option<&Path>) -> Self {
+        Self::with_settings(cc, settings::Settings::from_storage(cc.storage), session_dir)
+    }
+
+    /// As [`GraspApp::new`] with these settings (recent sessions, speed).
+    pub fn with_settings(
+        cc: &eframe::CreationContext<'_>,
+        settings: settings::Settings,
+        session_dir: Option<&Path>,
+    ) -> Self {
         cc.egui_ctx.set_visuals(egui::Visuals::dark());
         let mut app = Self {
             loaded: None,
@@ -122,7 +144,9 @@ impl GraspApp {
             highlight: None,
             selection: None,
             ctx: Some(cc.egui_ctx.clone()),
+            files: file_menu::FileState::new(settings),
         };
+        app.playback.set_speed(app.files.settings.speed);
         if let Some(dir) = session_dir {
             app.open(dir);
         }
@@ -191,21 +215,30 @@ impl GraspApp {
 
     fn open(&mut self, dir: &Path) {
         match LoadedSession::open(dir) {
-            Ok(l) => {
-                self.shortcuts = shortcuts::table_for(&l.session.inventory);
-                self.loaded = Some(l);
-                self.history = History::new();
-                self.edits.clear();
-                self.recovery_offer = None;
-                self.pending = None;
-                self.highlight = None;
-                self.inspector.current = None;
-                self.inspector.filter = None;
-                self.select(0);
-                self.check_recovery();
+            Ok(l) => self.install(l),
+            Err(e) => {
+                self.error = Some(format!("{e:#}"));
+                self.files.error_title = "Could not open the session";
             }
-            Err(e) => self.error = Some(format!("{e:#}")),
         }
+    }
+
+    /// Shows a session just read: a fresh history, its first demonstration,
+    /// and the offer of any edits left in its recovery file.
+    fn install(&mut self, l: LoadedSession) {
+        let dir = l.dir.clone();
+        self.shortcuts = shortcuts::table_for(&l.session.inventory);
+        self.loaded = Some(l);
+        self.history = History::new();
+        self.edits.clear();
+        self.recovery_offer = None;
+        self.pending = None;
+        self.highlight = None;
+        self.inspector.current = None;
+        self.inspector.filter = None;
+        self.select(0);
+        self.check_recovery();
+        self.files.settings.remember(&dir);
     }
 
     fn select(&mut self, index: usize) {
@@ -362,22 +395,72 @@ impl GraspApp {
                     self.set_status("Shift-drag on the timeline to select the span to loop", false);
                 }
             }
+            c @ (Command::ImportDemos(_) | Command::ReplaceReference { .. }) => self.edit_session(c),
+            c @ (Command::ForgetMissingRecent
+            | Command::ShowImportDialog
+            | Command::ImportTiersDialog
+            | Command::OpenTierFile(_)
+            | Command::ShowExportDialog
+            | Command::ExportTiers { .. }
+            | Command::Quit) => self.apply_file_command(c),
+        }
+    }
+
+    /// The commands that change the open session's data: demonstrations
+    /// imported from CSV, a reference replaced from a tier file. Each is
+    /// applied to a copy that must validate, so a failed one changes
+    /// nothing; the difference then goes through the undo history as one
+    /// change (so it is undoable, autosaved to the recovery file, and the
+    /// session is re-derived).
+    fn edit_session(&mut self, command: Command) {
+        let Some(l) = &self.loaded else { return };
+        let mut session = l.session.clone();
+        let mut select = None;
+        let outcome = match command {
+            Command::ImportDemos(import) => {
+                let n = import.demos.len();
+                select = Some(session.demonstrations.len());
+                import.apply_to(&mut session);
+                Ok(format!("import {n} demonstration(s)"))
+            }
+            Command::ReplaceReference { demo, segments } => {
+                match session.demonstrations.iter().position(|d| d.id == demo) {
+                    Some(i) => {
+                        // The shown demonstration stays shown, at the same frame.
+                        session.demonstrations[i].reference = Some(segments);
+                        Ok(format!("replace the reference labels of {demo} from a tier file"))
+                    }
+                    None => Err(format!("the session has no demonstration {demo:?}")),
+                }
+            }
+            _ => return,
+        };
+        match outcome.and_then(|msg| session.validate().map(|()| msg).map_err(|e| e.to_string())) {
+            Ok(msg) => {
+                let patches = match &self.loaded {
+                    Some(l) => history::diff(&l.session, &session),
+                    None => return,
+                };
+                self.commit(history::Change { what: msg, patches });
+                if let Some(i) = select {
+                    self.select(i);
+                }
+            }
+            Err(e) => {
+                self.error = Some(e);
+                self.files.error_title = "The change was not made";
+            }
         }
     }
 
     fn top_bar(&self, ui: &mut egui::Ui, commands: &mut Vec<Command>) {
         let dirty = self.is_dirty();
-        ui.horizontal(|ui| {
+        let has = self.loaded.is_some();
+        egui::MenuBar::new().ui(ui, |ui| {
             ui.strong("grasplab");
-            if ui.button("Open session…").on_hover_text("Ctrl+O").clicked() {
-                commands.push(Command::OpenSessionDialog);
-            }
-            let has = self.loaded.is_some();
+            file_menu::file_menu_ui(ui, &self.files.entries, &self.files.settings.recent, commands);
             if ui.add_enabled(has && dirty, egui::Button::new("Save")).on_hover_text("Ctrl+S").clicked() {
                 commands.push(Command::Save);
-            }
-            if ui.add_enabled(has, egui::Button::new("Save as…")).on_hover_text("Ctrl+Shift+S").clicked() {
-                commands.push(Command::SaveAsDialog);
             }
             ui.separator();
             let undo = self.history.undo_name().map(|w| format!("Undo {w}"));
@@ -580,7 +663,7 @@ impl eframe::App for GraspApp {
             commands.push(Command::ToggleHelp);
         }
         if let Some(message) = &self.error {
-            egui::Window::new("Could not open the session").collapsible(false).resizable(false).show(&ctx, |ui| {
+            egui::Window::new(self.files.error_title).collapsible(false).resizable(false).show(&ctx, |ui| {
                 ui.label(message);
                 if ui.button("OK").clicked() {
                     commands.push(Command::DismissError);
@@ -588,8 +671,18 @@ impl eframe::App for GraspApp {
             });
         }
 
+        self.files_ui(&ctx, &mut commands);
+
         for c in commands {
             self.apply(c);
         }
+        if std::mem::take(&mut self.files.quit) {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+            self.files.quitting = true;
+        }
+    }
+
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        self.settings().to_storage(storage);
     }
 }
