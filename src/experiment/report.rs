@@ -2,7 +2,7 @@
 //! line and the experiments.
 
 use crate::data::{Demonstration, Session};
-use crate::model::score::{Confusion, ErrorKind, Evaluation};
+use crate::model::score::{Confusion, Counts, ErrorKind, Evaluation};
 use crate::model::train::TrainReport;
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -53,17 +53,7 @@ pub fn evaluation_summary(ev: &Evaluation, session: &Session, demos: &[&Demonstr
         c.n,
         ev.sentences.corr()
     );
-    let mut per_user: BTreeMap<&str, crate::model::score::Counts> = BTreeMap::new();
-    for d in demos {
-        if let Some(u) = ev.per_utterance.get(&d.id) {
-            let e = per_user.entry(d.user.as_str()).or_default();
-            e.h += u.h;
-            e.s += u.s;
-            e.d += u.d;
-            e.i += u.i;
-            e.n += u.n;
-        }
-    }
+    let per_user = per_user_counts(ev, demos);
     if per_user.len() > 1 {
         for (u, c) in &per_user {
             let _ = writeln!(s, "  {u}: Acc {:.1}% [H={}, S={}, D={}, I={}, N={}]", c.acc(), c.h, c.s, c.d, c.i, c.n);
@@ -83,6 +73,23 @@ pub fn evaluation_summary(ev: &Evaluation, session: &Session, demos: &[&Demonstr
         r.count, r.start_median_ms, r.start_p90_ms, r.end_median_ms, r.end_p90_ms
     );
     s
+}
+
+/// HResults counts summed per user (the rows of the thesis's tables 5.1 and
+/// 5.3), over the demonstrations that were scored.
+pub fn per_user_counts(ev: &Evaluation, demos: &[&Demonstration]) -> BTreeMap<String, Counts> {
+    let mut per_user: BTreeMap<String, Counts> = BTreeMap::new();
+    for d in demos {
+        if let Some(u) = ev.per_utterance.get(&d.id) {
+            let e = per_user.entry(d.user.clone()).or_default();
+            e.h += u.h;
+            e.s += u.s;
+            e.d += u.d;
+            e.i += u.i;
+            e.n += u.n;
+        }
+    }
+    per_user
 }
 
 /// The confusion matrix as a text table (rows: reference, columns: hypothesis).

@@ -6,6 +6,7 @@
 use std::path::PathBuf;
 
 use super::timeline::TimeView;
+use super::training_run::RunRequest;
 
 /// One change requested by the UI.
 #[derive(Debug, Clone, PartialEq)]
@@ -42,4 +43,14 @@ pub enum Command {
     OpenSession(PathBuf),
     /// Close the error window.
     DismissError,
+    /// Open or close the training window.
+    ToggleTraining,
+    /// Start a training run (or sweep) in the background on the open session.
+    StartTraining(Box<RunRequest>),
+    /// Ask the run under way to stop.
+    CancelTraining,
+    /// Use a finished run's models (by its index among the finished runs):
+    /// its model set and test-split hypotheses go into the session in memory
+    /// and the session is re-scored.
+    AdoptRun(usize),
 }

@@ -5,18 +5,24 @@
 //! - [`browser`]: users and demonstrations, train/test tags, error counts;
 //! - [`tactile`]: the pad heatmap; [`hand_view`]: the 3D hand;
 //! - [`timeline`]: the coloured reference and hypothesis tiers, the ruler, the playhead;
-//! - [`playback`]: play/pause, speed, stepping; [`shortcuts`]: every key in one table.
+//! - [`playback`]: play/pause, speed, stepping; [`shortcuts`]: every key in one table;
+//! - [`training`]: the training window, over [`training_run`] (the background
+//!   runner) and [`confusion`] (the clickable confusion matrix).
 
 pub mod browser;
 pub mod commands;
+pub mod confusion;
 pub mod hand_view;
 pub mod loaded;
 pub mod playback;
 pub mod shortcuts;
 pub mod tactile;
 pub mod timeline;
+pub mod training;
+pub mod training_run;
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 pub use commands::Command;
 use hand_view::HandView;
@@ -63,6 +69,7 @@ pub struct GraspApp {
     show_help: bool,
     error: Option<String>,
     commands: Vec<Command>,
+    training: training::TrainingPanel,
 }
 
 impl GraspApp {
@@ -81,6 +88,7 @@ impl GraspApp {
             show_help: false,
             error: None,
             commands: Vec::new(),
+            training: training::TrainingPanel::default(),
         };
         if let Some(dir) = session_dir {
             app.open(dir);
@@ -126,6 +134,50 @@ impl GraspApp {
     /// Whether the 3D scene exists (only with the glow renderer).
     pub fn has_3d(&self) -> bool {
         self.hand.scene.is_some()
+    }
+
+    /// The training window's state.
+    pub fn training(&self) -> &training::TrainingPanel {
+        &self.training
+    }
+
+    /// The training window's state, to change (tests set up its form here).
+    pub fn training_mut(&mut self) -> &mut training::TrainingPanel {
+        &mut self.training
+    }
+
+    /// Starts a run on a snapshot of the open session: later edits in the
+    /// app do not change what the run trains on.
+    fn start_training(&mut self, request: training_run::RunRequest) {
+        let Some(l) = &self.loaded else {
+            self.training.jobs.set_message("open a session first");
+            return;
+        };
+        self.training.jobs.start(Arc::new(l.session.clone()), &l.dir, request);
+    }
+
+    /// Adopts finished run `index`: the one place a run changes the session
+    /// (see [`training_run::adopt`]). The session is re-scored so the
+    /// browser's error counts follow; on failure it stays as it was.
+    fn adopt_run(&mut self, index: usize) {
+        let Some(run) = self.training.jobs.runs().get(index) else { return };
+        let Some(l) = &self.loaded else { return };
+        if run.session_dir != l.dir {
+            let m = format!("{} was trained on {}, not on the open session", run.name(), run.session_dir.display());
+            self.training.jobs.set_message(m);
+            return;
+        }
+        let mut session = l.session.clone();
+        match training_run::adopt(&mut session, &run.result) {
+            Ok(()) => {
+                let name = run.name().to_string();
+                self.loaded = Some(LoadedSession::from_session(l.dir.clone(), session));
+                self.training.jobs.set_message(format!(
+                    "adopted {name}: its models and test-split hypotheses are in the session (not saved yet)"
+                ));
+            }
+            Err(e) => self.training.jobs.set_message(format!("could not adopt {}: {e:#}", run.name())),
+        }
     }
 
     fn open(&mut self, dir: &Path) {
@@ -203,6 +255,10 @@ impl GraspApp {
             }
             Command::OpenSession(dir) => self.open(&dir),
             Command::DismissError => self.error = None,
+            Command::ToggleTraining => self.training.open = !self.training.open,
+            Command::StartTraining(request) => self.start_training(*request),
+            Command::CancelTraining => self.training.jobs.cancel(),
+            Command::AdoptRun(index) => self.adopt_run(index),
         }
     }
 
@@ -211,6 +267,9 @@ impl GraspApp {
             ui.strong("grasplab");
             if ui.button("Open session…").on_hover_text("Ctrl+O").clicked() {
                 commands.push(Command::OpenSessionDialog);
+            }
+            if ui.button("Train…").on_hover_text("Training runs: train, test and compare systems").clicked() {
+                commands.push(Command::ToggleTraining);
             }
             if ui.button("Help").on_hover_text("F1: the shortcuts").clicked() {
                 commands.push(Command::ToggleHelp);
@@ -289,7 +348,11 @@ impl eframe::App for GraspApp {
         let ctx = ui.ctx().clone();
         // Shortcuts first, so a focused button never eats Space or the arrows.
         let mut commands = std::mem::take(&mut self.commands);
-        commands.extend(shortcuts::consume(&ctx, &self.shortcuts));
+        // Not while typing: Space and the arrows belong to the text field then.
+        if !ctx.text_edit_focused() {
+            commands.extend(shortcuts::consume(&ctx, &self.shortcuts));
+        }
+        self.training.jobs.poll();
 
         let dt = ctx.input(|i| i.stable_dt) as f64;
         self.playback.advance(dt, &self.axis);
@@ -301,6 +364,8 @@ impl eframe::App for GraspApp {
 
         egui::Panel::top("top_bar").show(ui, |ui| self.top_bar(ui, &mut commands));
         self.main_ui(ui, &mut commands);
+
+        training::training_window(&ctx, &mut self.training, self.loaded.as_ref(), &mut commands);
 
         let mut open = self.show_help;
         shortcuts::help_window(&ctx, &mut open, &self.shortcuts);

@@ -1,0 +1,167 @@
+//! The confusion matrix as a clickable heatmap: rows are the reference grasp,
+//! columns the hypothesis, with a deletion column and an insertion row as in
+//! HResults' `-p` table. A click returns the cell, so a caller can filter the
+//! errors behind it (the training window lists them; the error inspector
+//! filters its list with [`ConfusionCell::matches`]).
+
+use egui::{Color32, Rect, Sense, Stroke, StrokeKind, Vec2};
+
+use crate::model::score::{Confusion, ErrorRecord};
+
+/// One cell: a reference and a hypothesis label, `None` standing for "no
+/// label" (the deletion column has no hypothesis, the insertion row no reference).
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct ConfusionCell {
+    /// The reference label (`None`: the insertion row).
+    pub reference: Option<String>,
+    /// The hypothesis label (`None`: the deletion column).
+    pub hypothesis: Option<String>,
+}
+
+impl ConfusionCell {
+    /// Whether an error is counted in this cell. Diagonal cells (hits) match no error.
+    pub fn matches(&self, e: &ErrorRecord) -> bool {
+        e.reference == self.reference && e.hypothesis == self.hypothesis
+    }
+
+    /// The cell in words, as its accessible label ("PoI recognised as Lat").
+    pub fn describe(&self) -> String {
+        match (&self.reference, &self.hypothesis) {
+            (Some(r), Some(h)) => format!("{r} recognised as {h}"),
+            (Some(r), None) => format!("{r} deleted"),
+            (None, Some(h)) => format!("{h} inserted"),
+            (None, None) => "nothing".into(),
+        }
+    }
+}
+
+const CELL: Vec2 = Vec2::new(34.0, 22.0);
+const HEADER: Vec2 = Vec2::new(64.0, 22.0);
+
+/// Draws the matrix and returns the cell clicked this frame. `selected` is
+/// outlined. Hits are shaded blue and errors orange, by their share of the
+/// reference row (of the insertions, for the insertion row), so a row's
+/// colours read as "how this grasp was recognised".
+pub fn confusion_heatmap(ui: &mut egui::Ui, c: &Confusion, selected: Option<&ConfusionCell>) -> Option<ConfusionCell> {
+    let n = c.labels.len();
+    if n == 0 {
+        ui.label("No grasps were scored.");
+        return None;
+    }
+    let size = HEADER + Vec2::new(CELL.x * (n + 1) as f32, CELL.y * (n + 1) as f32);
+    let (rect, _) = ui.allocate_exact_size(size, Sense::hover());
+    let origin = rect.min + HEADER;
+    let painter = ui.painter_at(rect);
+    let text = ui.visuals().text_color();
+    let font = egui::FontId::proportional(11.0);
+    let col_rect = |j: usize| Rect::from_min_size(origin + Vec2::new(CELL.x * j as f32, -CELL.y), CELL);
+    let row_rect = |i: usize| {
+        Rect::from_min_size(origin + Vec2::new(-HEADER.x, CELL.y * i as f32), Vec2::new(HEADER.x - 4.0, CELL.y))
+    };
+    // Column headers (hypothesis), then the deletion column; row headers
+    // (reference), then the insertion row.
+    for (j, l) in c.labels.iter().map(String::as_str).chain(["Del"]).enumerate() {
+        painter.text(col_rect(j).center(), egui::Align2::CENTER_CENTER, l, font.clone(), text);
+    }
+    for (i, l) in c.labels.iter().map(String::as_str).chain(["Ins"]).enumerate() {
+        painter.text(row_rect(i).right_center(), egui::Align2::RIGHT_CENTER, l, font.clone(), text);
+    }
+    painter.text(
+        rect.min + Vec2::new(2.0, 2.0),
+        egui::Align2::LEFT_TOP,
+        "ref \\ hyp",
+        egui::FontId::proportional(10.0),
+        ui.visuals().weak_text_color(),
+    );
+    let total_insertions: usize = c.insertions.iter().sum();
+    let mut clicked = None;
+    let id = ui.id().with("confusion");
+    // (row, column, count, row total, is a hit, the cell)
+    let mut cells = Vec::with_capacity((n + 1) * (n + 1));
+    for i in 0..n {
+        let row_total: usize = c.counts[i].iter().sum::<usize>() + c.deletions[i];
+        for j in 0..n {
+            let cell = ConfusionCell { reference: Some(c.labels[i].clone()), hypothesis: Some(c.labels[j].clone()) };
+            cells.push((i, j, c.counts[i][j], row_total, i == j, cell));
+        }
+        let cell = ConfusionCell { reference: Some(c.labels[i].clone()), hypothesis: None };
+        cells.push((i, n, c.deletions[i], row_total, false, cell));
+    }
+    for j in 0..n {
+        let cell = ConfusionCell { reference: None, hypothesis: Some(c.labels[j].clone()) };
+        cells.push((n, j, c.insertions[j], total_insertions, false, cell));
+    }
+    for (i, j, count, total, hit, cell) in cells {
+        let r = Rect::from_min_size(origin + Vec2::new(CELL.x * j as f32, CELL.y * i as f32), CELL).shrink(1.0);
+        let share = if total == 0 { 0.0 } else { count as f32 / total as f32 };
+        let fill = cell_colour(share, hit, count);
+        painter.rect_filled(r, 2.0, fill);
+        if count > 0 {
+            painter.text(r.center(), egui::Align2::CENTER_CENTER, count.to_string(), font.clone(), Color32::WHITE);
+        }
+        if selected == Some(&cell) {
+            painter.rect_stroke(r, 2.0, Stroke::new(2.0, Color32::WHITE), StrokeKind::Inside);
+        }
+        let label = format!("{}: {count}", cell.describe());
+        let resp = ui.interact(r, id.with((i, j)), Sense::click());
+        resp.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Button, true, &label));
+        let resp = resp.on_hover_text(&label);
+        if resp.clicked() {
+            clicked = Some(cell);
+        }
+    }
+    clicked
+}
+
+/// Empty cells are dark; hits go to blue and errors to orange with their share.
+fn cell_colour(share: f32, hit: bool, count: usize) -> Color32 {
+    if count == 0 {
+        return Color32::from_gray(40);
+    }
+    let t = 0.25 + 0.75 * share.clamp(0.0, 1.0);
+    let (r, g, b) = if hit { (40.0, 110.0, 230.0) } else { (235.0, 120.0, 30.0) };
+    let mix = |c: f32| (40.0 + (c - 40.0) * t) as u8;
+    Color32::from_rgb(mix(r), mix(g), mix(b))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::score::ErrorKind;
+
+    fn error(r: Option<&str>, h: Option<&str>) -> ErrorRecord {
+        ErrorRecord {
+            kind: ErrorKind::Substitution,
+            utterance: "d".into(),
+            reference: r.map(Into::into),
+            hypothesis: h.map(Into::into),
+            reference_span: None,
+            hypothesis_span: None,
+        }
+    }
+
+    #[test]
+    fn a_cell_matches_the_errors_it_counts() {
+        let sub = ConfusionCell { reference: Some("PoI".into()), hypothesis: Some("Lat".into()) };
+        let del = ConfusionCell { reference: Some("PoI".into()), hypothesis: None };
+        let ins = ConfusionCell { reference: None, hypothesis: Some("Add".into()) };
+        assert!(sub.matches(&error(Some("PoI"), Some("Lat"))));
+        assert!(!sub.matches(&error(Some("PoI"), None)));
+        assert!(del.matches(&error(Some("PoI"), None)));
+        assert!(ins.matches(&error(None, Some("Add"))));
+        assert!(!ins.matches(&error(Some("Add"), Some("Add"))));
+        assert_eq!(sub.describe(), "PoI recognised as Lat");
+        assert_eq!(del.describe(), "PoI deleted");
+        assert_eq!(ins.describe(), "Add inserted");
+    }
+
+    #[test]
+    fn colours_separate_empty_cells_hits_and_errors() {
+        assert_eq!(cell_colour(0.0, true, 0), Color32::from_gray(40));
+        let hit = cell_colour(1.0, true, 3);
+        let err = cell_colour(1.0, false, 3);
+        assert!(hit.b() > hit.r() && err.r() > err.b());
+        // A larger share is a stronger colour.
+        assert!(cell_colour(0.9, false, 9).r() > cell_colour(0.1, false, 1).r());
+    }
+}

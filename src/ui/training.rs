@@ -1,0 +1,847 @@
+//! The training window (issue 4 item 8): choose a system, train it in the
+//! background with a progress bar and a live log-likelihood plot, recognise
+//! the test split, and compare runs side by side: accuracy per user as in the
+//! thesis's tables, the confusion matrix, boundary errors, and accuracy
+//! against the number of states for a sweep.
+//!
+//! The form and what is shown (which run, which confusion cell) are this
+//! window's own state and change as the user edits them; starting, cancelling
+//! and adopting a run go through [`Command`]s like every other change to the app.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use egui_plot::{Legend, Line, Plot, Points};
+
+use super::commands::Command;
+use super::confusion::{confusion_heatmap, ConfusionCell};
+use super::loaded::LoadedSession;
+use super::training_run::{RunEnd, RunRequest, RunResult, Stage, TrainingRun};
+use crate::data::{FeatureSet, SensorMask, Session};
+use crate::experiment::pipeline::{InitMode, TrainSpec};
+use crate::model::score::{Counts, ErrorKind};
+use crate::model::{Topology, TopologyConfig};
+
+/// A model group's topology, as the form offers it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TopologyKind {
+    /// Each state loops and goes to the next (the thesis's grasp models).
+    LeftToRight,
+    /// Left-to-right, and a state may be skipped.
+    WithSkips,
+    /// Every state to every state (the thesis's GARBAGE model).
+    Ergodic,
+}
+
+impl TopologyKind {
+    const ALL: [TopologyKind; 3] = [TopologyKind::LeftToRight, TopologyKind::WithSkips, TopologyKind::Ergodic];
+
+    fn label(self) -> &'static str {
+        match self {
+            TopologyKind::LeftToRight => "left-to-right",
+            TopologyKind::WithSkips => "with skips",
+            TopologyKind::Ergodic => "ergodic",
+        }
+    }
+
+    fn topology(self, states: usize) -> Topology {
+        match self {
+            TopologyKind::LeftToRight => Topology::LeftToRight { states, skip: false },
+            TopologyKind::WithSkips => Topology::LeftToRight { states, skip: true },
+            TopologyKind::Ergodic => Topology::Ergodic { states },
+        }
+    }
+}
+
+/// The states and topology of one model group.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GroupForm {
+    /// Emitting states.
+    pub states: usize,
+    /// Topology.
+    pub topology: TopologyKind,
+}
+
+/// Where GARBAGE goes in the training transcriptions (thesis 5.1, 5.3.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GarbageInsertion {
+    /// Clean labels: no GARBAGE.
+    None,
+    /// Between a release and the next grasp (the thesis).
+    BetweenPairs,
+    /// Also before the first grasp and after the last release (grasplab's default).
+    PairsAndEnds,
+}
+
+/// Which split is trained on; the other is recognised and scored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TrainOn {
+    /// Train on the training split, test on the test split.
+    TrainSplit,
+    /// The other way round.
+    TestSplit,
+}
+
+/// The system to train, as edited in the window.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainingForm {
+    /// Feature preset.
+    pub features: FeatureSet,
+    /// The sensor mask; `None` uses the session's.
+    pub mask: Option<SensorMask>,
+    /// Grasp models.
+    pub grasp: GroupForm,
+    /// The release model (RLS).
+    pub release: GroupForm,
+    /// The garbage model.
+    pub garbage: GroupForm,
+    /// The silence model.
+    pub silence: GroupForm,
+    /// Gaussian components per state.
+    pub mixtures: usize,
+    /// Embedded Baum-Welch passes.
+    pub iterations: usize,
+    /// GARBAGE insertion.
+    pub garbage_insertion: GarbageInsertion,
+    /// The split to train on.
+    pub train_on: TrainOn,
+    /// Users left out of training and testing.
+    pub excluded_users: BTreeSet<String>,
+    /// Flat start from transcriptions, or bootstrap from time-aligned labels.
+    pub init: InitMode,
+    /// Choose the insertion penalty on the training split.
+    pub tune_penalty: bool,
+    /// The penalty when it is not tuned.
+    pub penalty: f64,
+    /// The sweep's state counts, as typed ("3, 5, 7, 9").
+    pub sweep: String,
+}
+
+impl Default for TrainingForm {
+    /// The thesis's system, as `grasplab train` defaults to.
+    fn default() -> Self {
+        let lr = |states| GroupForm { states, topology: TopologyKind::LeftToRight };
+        Self {
+            features: FeatureSet::AngTac,
+            mask: None,
+            grasp: lr(9),
+            release: lr(9),
+            garbage: GroupForm { states: 9, topology: TopologyKind::Ergodic },
+            silence: lr(3),
+            mixtures: 1,
+            iterations: 8,
+            garbage_insertion: GarbageInsertion::PairsAndEnds,
+            train_on: TrainOn::TrainSplit,
+            excluded_users: BTreeSet::new(),
+            init: InitMode::Flat,
+            tune_penalty: true,
+            penalty: 0.0,
+            sweep: "3, 5, 7, 9".into(),
+        }
+    }
+}
+
+impl TrainingForm {
+    /// The training configuration the form describes.
+    pub fn spec(&self) -> TrainSpec {
+        let mut spec = TrainSpec::with_features(self.features);
+        spec.mask = self.mask.clone();
+        spec.topologies = TopologyConfig {
+            grasp: self.grasp.topology.topology(self.grasp.states),
+            release: self.release.topology.topology(self.release.states),
+            garbage: self.garbage.topology.topology(self.garbage.states),
+            silence: self.silence.topology.topology(self.silence.states),
+            overrides: BTreeMap::new(),
+        };
+        spec.mixtures = self.mixtures;
+        spec.iterations = self.iterations;
+        spec.prep.garbage_between_pairs = self.garbage_insertion != GarbageInsertion::None;
+        spec.prep.garbage_at_ends = self.garbage_insertion == GarbageInsertion::PairsAndEnds;
+        spec.init = self.init;
+        spec.tune_penalty = self.tune_penalty;
+        if !self.tune_penalty {
+            spec.decode.insertion_penalty = self.penalty;
+        }
+        spec
+    }
+
+    /// The sweep's state counts.
+    pub fn sweep_states(&self) -> Result<Vec<usize>, String> {
+        let states: Vec<usize> = self
+            .sweep
+            .split([',', ' ', ';'])
+            .filter(|t| !t.is_empty())
+            .map(|t| t.parse::<usize>().ok().filter(|&n| n > 0).ok_or_else(|| t.to_string()))
+            .collect::<Result<_, _>>()
+            .map_err(|t| {
+                format!("the sweep's state counts must be whole numbers from 1, as in \"3, 5, 7, 9\"; {t:?} is not")
+            })?;
+        if states.is_empty() {
+            return Err("list the state counts to sweep, as in \"3, 5, 7, 9\"".into());
+        }
+        Ok(states)
+    }
+
+    /// The run this form asks for on a session: one system, or (with `sweep`)
+    /// one per state count.
+    pub fn request(&self, session: &Session, name: &str, sweep: bool) -> Result<RunRequest, String> {
+        let (train, test) = match self.train_on {
+            TrainOn::TrainSplit => (&session.split.train, &session.split.test),
+            TrainOn::TestSplit => (&session.split.test, &session.split.train),
+        };
+        let keep = |ids: &Vec<String>| -> Vec<String> {
+            ids.iter()
+                .filter(|id| session.demonstration(id).is_some_and(|d| !self.excluded_users.contains(&d.user)))
+                .cloned()
+                .collect()
+        };
+        Ok(RunRequest {
+            name: name.to_string(),
+            spec: self.spec(),
+            sweep: if sweep { self.sweep_states()? } else { Vec::new() },
+            train_ids: keep(train),
+            test_ids: keep(test),
+        })
+    }
+}
+
+/// A finished step kept for comparison.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FinishedRun {
+    /// The result.
+    pub result: RunResult,
+    /// The sweep it belongs to (the sweep's name), if any.
+    pub sweep: Option<String>,
+    /// The session folder it was trained on (a run adopts only into that one).
+    pub session_dir: PathBuf,
+}
+
+impl FinishedRun {
+    /// Its name (the model set's).
+    pub fn name(&self) -> &str {
+        &self.result.models.name
+    }
+}
+
+/// The runs: the one under way and the finished ones.
+#[derive(Default)]
+pub struct TrainingJobs {
+    active: Option<(TrainingRun, PathBuf)>,
+    runs: Vec<FinishedRun>,
+    message: Option<String>,
+    started: usize,
+}
+
+impl TrainingJobs {
+    /// The run under way.
+    pub fn active(&self) -> Option<&TrainingRun> {
+        self.active.as_ref().map(|(r, _)| r)
+    }
+
+    /// The finished runs, oldest first.
+    pub fn runs(&self) -> &[FinishedRun] {
+        &self.runs
+    }
+
+    /// Why the last run stopped, or what went wrong (shown in the window).
+    pub fn message(&self) -> Option<&str> {
+        self.message.as_deref()
+    }
+
+    /// Sets the window's message.
+    pub fn set_message(&mut self, m: impl Into<String>) {
+        self.message = Some(m.into());
+    }
+
+    /// The name the next run gets.
+    pub fn next_name(&self) -> String {
+        format!("run-{}", self.started + 1)
+    }
+
+    /// Starts a run (one at a time: a second start while one runs is refused
+    /// with a message).
+    pub fn start(&mut self, session: Arc<Session>, dir: &Path, request: RunRequest) {
+        if self.active.is_some() {
+            self.message = Some("a run is already under way: cancel it or wait for it".into());
+            return;
+        }
+        match TrainingRun::start(session, request) {
+            Ok(run) => {
+                self.started += 1;
+                self.message = None;
+                self.active = Some((run, dir.to_path_buf()));
+            }
+            Err(e) => self.message = Some(format!("not started: {e}")),
+        }
+    }
+
+    /// Asks the run under way to stop.
+    pub fn cancel(&self) {
+        if let Some((r, _)) = &self.active {
+            r.cancel();
+        }
+    }
+
+    /// Takes in the background thread's news; called once a frame.
+    pub fn poll(&mut self) {
+        let Some((run, dir)) = &mut self.active else { return };
+        run.poll();
+        let sweep = (run.status().steps > 1).then(|| run.name().to_string());
+        for result in run.take_results() {
+            self.runs.push(FinishedRun { result, sweep: sweep.clone(), session_dir: dir.clone() });
+        }
+        let Some(end) = run.status().end.clone() else { return };
+        let name = run.name().to_string();
+        let kept = self.runs.iter().filter(|r| sweep.is_some() && r.sweep == sweep).count();
+        let kept = if kept > 0 { format!(" ({kept} finished steps are kept below)") } else { String::new() };
+        self.message = Some(match end {
+            RunEnd::Finished => format!("{name} finished"),
+            RunEnd::Cancelled => format!("{name} was cancelled; the session's models are unchanged{kept}"),
+            RunEnd::Failed(why) => format!("{name} failed: {why}; the session's models are unchanged{kept}"),
+        });
+        self.active = None;
+    }
+
+    /// Blocks until the run under way ends (tests; the app polls).
+    pub fn wait(&mut self) {
+        if let Some((run, _)) = &mut self.active {
+            run.wait();
+        }
+        self.poll();
+    }
+}
+
+/// The window's state.
+#[derive(Default)]
+pub struct TrainingPanel {
+    /// Whether the window is open.
+    pub open: bool,
+    /// The system to train next.
+    pub form: TrainingForm,
+    /// The runs.
+    pub jobs: TrainingJobs,
+    shown: Option<String>,
+    cell: Option<ConfusionCell>,
+    form_error: Option<String>,
+}
+
+/// The text of an accuracy cell: HResults' Acc and Corr.
+pub fn accuracy_cell(c: &Counts) -> String {
+    format!("Acc {:.1}%  Corr {:.1}%", c.acc(), c.corr())
+}
+
+/// A run's system in a few words ("Ang+Tac, 9 states, flat").
+pub fn describe(r: &RunResult) -> String {
+    let spec = &r.models.spec;
+    let features = FeatureSet::ALL
+        .into_iter()
+        .find(|f| f.config() == spec.features)
+        .map_or("custom features".to_string(), |f| f.label().to_string());
+    let init = match spec.init {
+        InitMode::Flat => "flat",
+        InitMode::Bootstrap => "bootstrap",
+    };
+    let mix = if spec.mixtures > 1 { format!(", {} mixtures", spec.mixtures) } else { String::new() };
+    format!("{features}, {} states{mix}, {} passes, {init}", r.states, spec.iterations)
+}
+
+/// The accuracy table as Markdown, laid out like the thesis's tables 5.1-5.3:
+/// a row per user and an overall row, a column per run.
+pub fn accuracy_markdown(runs: &[&RunResult]) -> String {
+    let mut s = String::new();
+    let _ = write!(s, "| |");
+    for r in runs {
+        let _ = write!(s, " {} ({}) |", r.models.name, describe(r));
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(s, "|---|{}", "---|".repeat(runs.len()));
+    for u in users_of(runs) {
+        let _ = write!(s, "| {u} |");
+        for r in runs {
+            let _ = write!(s, " {} |", r.per_user.get(&u).map_or("-".to_string(), accuracy_cell));
+        }
+        let _ = writeln!(s);
+    }
+    let _ = write!(s, "| all users |");
+    for r in runs {
+        let c = r.evaluation.counts;
+        let _ = write!(s, " {} [H={}, S={}, D={}, I={}, N={}] |", accuracy_cell(&c), c.h, c.s, c.d, c.i, c.n);
+    }
+    let _ = writeln!(s);
+    s
+}
+
+fn users_of(runs: &[&RunResult]) -> Vec<String> {
+    let users: BTreeSet<&String> = runs.iter().flat_map(|r| r.per_user.keys()).collect();
+    users.into_iter().cloned().collect()
+}
+
+/// Draws the window (when open).
+pub fn training_window(
+    ctx: &egui::Context,
+    panel: &mut TrainingPanel,
+    loaded: Option<&LoadedSession>,
+    commands: &mut Vec<Command>,
+) {
+    let mut open = panel.open;
+    egui::Window::new("Training runs").open(&mut open).default_size([940.0, 720.0]).vscroll(true).show(ctx, |ui| {
+        let Some(loaded) = loaded else {
+            ui.label("Open a session to train on it.");
+            return;
+        };
+        egui::CollapsingHeader::new("System to train").default_open(true).show(ui, |ui| {
+            settings_ui(ui, &mut panel.form, &loaded.session);
+        });
+        ui.separator();
+        controls_ui(ui, panel, loaded, commands);
+        ui.separator();
+        results_ui(ui, panel, loaded, commands);
+    });
+    if open != panel.open {
+        commands.push(Command::ToggleTraining);
+    }
+    if panel.jobs.active().is_some() {
+        // The thread does not know about the UI: look for news ten times a second.
+        ctx.request_repaint_after(std::time::Duration::from_millis(100));
+    }
+}
+
+fn number(ui: &mut egui::Ui, label: &str, value: &mut usize, range: std::ops::RangeInclusive<usize>) {
+    let l = ui.label(label);
+    ui.add(egui::DragValue::new(value).range(range)).labelled_by(l.id);
+}
+
+fn settings_ui(ui: &mut egui::Ui, form: &mut TrainingForm, session: &Session) {
+    ui.horizontal(|ui| {
+        ui.label("Features:");
+        for f in FeatureSet::ALL {
+            ui.selectable_value(&mut form.features, f, f.label());
+        }
+    });
+    egui::Grid::new("groups").num_columns(3).striped(true).show(ui, |ui| {
+        ui.strong("model group");
+        ui.strong("emitting states");
+        ui.strong("topology");
+        ui.end_row();
+        let groups: [(&str, &mut GroupForm); 4] = [
+            ("Grasps", &mut form.grasp),
+            ("RLS", &mut form.release),
+            ("GARBAGE", &mut form.garbage),
+            ("SIL", &mut form.silence),
+        ];
+        for (name, g) in groups {
+            let l = ui.label(name);
+            ui.add(egui::DragValue::new(&mut g.states).range(1..=40)).labelled_by(l.id);
+            ui.horizontal(|ui| {
+                for k in TopologyKind::ALL {
+                    ui.selectable_value(&mut g.topology, k, k.label());
+                }
+            });
+            ui.end_row();
+        }
+    });
+    ui.horizontal(|ui| {
+        number(ui, "Mixture components", &mut form.mixtures, 1..=16);
+        number(ui, "Iterations", &mut form.iterations, 1..=1000);
+    });
+    ui.horizontal(|ui| {
+        ui.label("GARBAGE:");
+        ui.selectable_value(&mut form.garbage_insertion, GarbageInsertion::None, "none (clean labels)");
+        ui.selectable_value(&mut form.garbage_insertion, GarbageInsertion::BetweenPairs, "between pairs");
+        ui.selectable_value(
+            &mut form.garbage_insertion,
+            GarbageInsertion::PairsAndEnds,
+            "between pairs and at the ends",
+        );
+    });
+    ui.horizontal(|ui| {
+        ui.label("Train on:");
+        ui.selectable_value(&mut form.train_on, TrainOn::TrainSplit, "the training split (test on the test split)");
+        ui.selectable_value(&mut form.train_on, TrainOn::TestSplit, "the test split (test on the training split)");
+    });
+    ui.horizontal(|ui| {
+        ui.label("Start:");
+        ui.selectable_value(&mut form.init, InitMode::Flat, "flat, from transcriptions");
+        ui.selectable_value(&mut form.init, InitMode::Bootstrap, "from the time-aligned labels");
+    });
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut form.tune_penalty, "Choose the insertion penalty on the training split");
+        if !form.tune_penalty {
+            let l = ui.label("Insertion penalty");
+            ui.add(egui::DragValue::new(&mut form.penalty).range(-5000.0..=0.0).speed(10.0)).labelled_by(l.id);
+        }
+    });
+    ui.horizontal(|ui| {
+        ui.label("Users:");
+        for u in &session.users {
+            let mut on = !form.excluded_users.contains(&u.id);
+            if ui.checkbox(&mut on, &u.id).changed() {
+                if on {
+                    form.excluded_users.remove(&u.id);
+                } else {
+                    form.excluded_users.insert(u.id.clone());
+                }
+            }
+        }
+    });
+    mask_ui(ui, form, session);
+}
+
+fn mask_ui(ui: &mut egui::Ui, form: &mut TrainingForm, session: &Session) {
+    let mask = form.mask.clone().unwrap_or_else(|| session.mask.clone());
+    let title = format!(
+        "Sensor mask: {} masked{}",
+        mask.len(),
+        if form.mask.is_none() { " (the session's)" } else { " (edited)" }
+    );
+    egui::CollapsingHeader::new(title).id_salt("mask").show(ui, |ui| {
+        let p = &session.profile;
+        let channels: Vec<&str> =
+            p.used_angle_channels().into_iter().chain(p.pad_channels()).map(|i| p.channels[i].name.as_str()).collect();
+        let mut edited = mask.clone();
+        egui::Grid::new("mask_grid").num_columns(4).show(ui, |ui| {
+            for (k, name) in channels.iter().enumerate() {
+                let mut masked = edited.contains(name);
+                if ui.checkbox(&mut masked, *name).changed() {
+                    if masked {
+                        edited.insert(*name);
+                    } else {
+                        edited.remove(name);
+                    }
+                }
+                if k % 4 == 3 {
+                    ui.end_row();
+                }
+            }
+        });
+        if edited != mask {
+            form.mask = Some(edited);
+        }
+        if form.mask.is_some() && ui.button("Use the session's mask").clicked() {
+            form.mask = None;
+        }
+    });
+}
+
+fn controls_ui(ui: &mut egui::Ui, panel: &mut TrainingPanel, loaded: &LoadedSession, commands: &mut Vec<Command>) {
+    let running = panel.jobs.active().is_some();
+    ui.horizontal(|ui| {
+        let name = panel.jobs.next_name();
+        let mut start = |sweep: bool, panel: &mut TrainingPanel| match panel.form.request(&loaded.session, &name, sweep)
+        {
+            Ok(r) => {
+                panel.form_error = None;
+                commands.push(Command::StartTraining(Box::new(r)));
+            }
+            Err(e) => panel.form_error = Some(e),
+        };
+        if ui.add_enabled(!running, egui::Button::new("Start training")).clicked() {
+            start(false, panel);
+        }
+        if ui.add_enabled(!running, egui::Button::new("Start sweep")).clicked() {
+            start(true, panel);
+        }
+        let l = ui.label("over states");
+        ui.add(egui::TextEdit::singleline(&mut panel.form.sweep).desired_width(90.0)).labelled_by(l.id);
+        if ui.add_enabled(running, egui::Button::new("Cancel")).clicked() {
+            commands.push(Command::CancelTraining);
+        }
+    });
+    if let Some(e) = &panel.form_error {
+        ui.colored_label(ui.visuals().error_fg_color, e);
+    }
+    if let Some(run) = panel.jobs.active() {
+        let s = run.status();
+        let mut text = format!("{}: ", run.name());
+        if s.steps > 1 {
+            let _ = write!(text, "step {} of {}, ", s.step + 1, s.steps);
+        }
+        text.push_str(s.stage.describe());
+        if let (Stage::Training, Some(p)) = (s.stage, s.progress) {
+            let _ = write!(text, ", pass {} of {}, {}/{} demonstrations", p.iteration, p.iterations, p.done, p.total);
+        }
+        ui.add(egui::ProgressBar::new(s.fraction()).text(text));
+    }
+    if let Some(m) = panel.jobs.message() {
+        ui.label(m);
+    }
+    likelihood_plot(ui, panel);
+}
+
+fn likelihood_plot(ui: &mut egui::Ui, panel: &TrainingPanel) {
+    let live = panel.jobs.active().map(|r| (r.name(), r.status().live_log_likelihood.clone()));
+    if panel.jobs.runs().is_empty() && live.as_ref().is_none_or(|(_, l)| l.is_empty()) {
+        return;
+    }
+    ui.label("Log-likelihood per frame of the training data, per pass");
+    Plot::new("log_likelihood")
+        .height(170.0)
+        .legend(Legend::default())
+        .x_axis_label("pass")
+        .y_axis_label("log-likelihood per frame")
+        .show(ui, |plot| {
+            for r in panel.jobs.runs() {
+                let pts: Vec<[f64; 2]> = r
+                    .result
+                    .models
+                    .report
+                    .iterations
+                    .iter()
+                    .map(|it| [it.iteration as f64, it.avg_per_frame()])
+                    .collect();
+                plot.line(Line::new(r.name().to_string(), pts));
+            }
+            if let Some((name, pts)) = live {
+                plot.line(Line::new(format!("{name} (running)"), pts.clone()));
+                plot.points(Points::new(format!("{name} (running)"), pts).radius(3.0));
+            }
+        });
+}
+
+fn results_ui(ui: &mut egui::Ui, panel: &mut TrainingPanel, loaded: &LoadedSession, commands: &mut Vec<Command>) {
+    if panel.jobs.runs().is_empty() {
+        ui.label("No finished runs yet.");
+        return;
+    }
+    let runs: Vec<&RunResult> = panel.jobs.runs().iter().map(|r| &r.result).collect();
+    let names: Vec<String> = panel.jobs.runs().iter().map(|r| r.name().to_string()).collect();
+    let shown = panel.shown.clone().filter(|s| names.contains(s)).unwrap_or_else(|| names[names.len() - 1].clone());
+    ui.horizontal(|ui| {
+        ui.heading("Accuracy on the test split");
+        if ui.button("Copy as Markdown").clicked() {
+            ui.ctx().copy_text(accuracy_markdown(&runs));
+        }
+    });
+    egui::ScrollArea::horizontal().id_salt("accuracy_scroll").show(ui, |ui| {
+        egui::Grid::new("accuracy").striped(true).show(ui, |ui| {
+            ui.label("");
+            for r in &runs {
+                ui.vertical(|ui| {
+                    ui.strong(&r.models.name);
+                    ui.small(describe(r));
+                });
+            }
+            ui.end_row();
+            for u in users_of(&runs) {
+                ui.label(&u);
+                for r in &runs {
+                    ui.label(r.per_user.get(&u).map_or("-".to_string(), accuracy_cell));
+                }
+                ui.end_row();
+            }
+            ui.strong("all users");
+            for r in &runs {
+                let c = r.evaluation.counts;
+                ui.vertical(|ui| {
+                    ui.strong(accuracy_cell(&c));
+                    ui.small(format!("H={} S={} D={} I={} N={}", c.h, c.s, c.d, c.i, c.n));
+                });
+            }
+            ui.end_row();
+            ui.label("grasp start / end error (median)");
+            for r in &runs {
+                let g = &r.evaluation.grasp_boundaries;
+                ui.label(format!("{:.0} / {:.0} ms", g.start_median_ms, g.end_median_ms));
+            }
+            ui.end_row();
+            ui.label("release start / end error (median)");
+            for r in &runs {
+                let b = &r.evaluation.release_boundaries;
+                ui.label(format!("{:.0} / {:.0} ms", b.start_median_ms, b.end_median_ms));
+            }
+            ui.end_row();
+            ui.label("insertion penalty");
+            for r in &runs {
+                let tuned = if r.models.spec.tune_penalty { " (tuned)" } else { "" };
+                ui.label(format!("{}{tuned}", r.models.spec.decode.insertion_penalty));
+            }
+            ui.end_row();
+            ui.label("time");
+            for r in &runs {
+                ui.label(format!("{:.1} s training, {:.1} s in all", r.train_seconds, r.seconds));
+            }
+            ui.end_row();
+            ui.label("");
+            for (k, n) in names.iter().enumerate() {
+                ui.horizontal(|ui| {
+                    if ui.selectable_label(*n == shown, format!("Show {n}")).clicked() {
+                        panel.shown = Some(n.clone());
+                        panel.cell = None;
+                    }
+                    if ui.button(format!("Adopt {n}")).on_hover_text(ADOPT_HELP).clicked() {
+                        commands.push(Command::AdoptRun(k));
+                    }
+                });
+            }
+            ui.end_row();
+        });
+    });
+    sweep_plot(ui, panel.jobs.runs());
+    let Some(run) = panel.jobs.runs().iter().find(|r| r.name() == shown) else { return };
+    ui.separator();
+    ui.heading(format!("{shown}: confusion matrix of the test split"));
+    ui.label("Click a cell to list its errors.");
+    if let Some(c) = confusion_heatmap(ui, &run.result.evaluation.confusion, panel.cell.as_ref()) {
+        panel.cell = if panel.cell.as_ref() == Some(&c) { None } else { Some(c) };
+    }
+    if let Some(cell) = &panel.cell {
+        cell_errors_ui(ui, run, cell, loaded, commands);
+    }
+}
+
+const ADOPT_HELP: &str = "Use this run's models: store the model set and its test-split hypotheses in the session (in memory) and re-score the browser's error counts";
+
+fn cell_errors_ui(
+    ui: &mut egui::Ui,
+    run: &FinishedRun,
+    cell: &ConfusionCell,
+    loaded: &LoadedSession,
+    commands: &mut Vec<Command>,
+) {
+    let errors: Vec<_> = run.result.evaluation.errors.iter().filter(|e| cell.matches(e)).collect();
+    ui.strong(format!("{}: {} errors", cell.describe(), errors.len()));
+    let frame_s = loaded.session.profile.frame_rate_hz.recip();
+    for e in errors {
+        let kind = match e.kind {
+            ErrorKind::Substitution => "substitution",
+            ErrorKind::Deletion => "deletion",
+            ErrorKind::Insertion => "insertion",
+        };
+        let span = e
+            .hypothesis_span
+            .or(e.reference_span)
+            .map_or(String::new(), |(a, b)| format!(" at {:.2}-{:.2} s", a as f64 * frame_s, (b + 1) as f64 * frame_s));
+        let index = loaded.session.demonstrations.iter().position(|d| d.id == e.utterance);
+        let text = format!("{} {kind}{span}", e.utterance);
+        // Only the session the run was trained on has these demonstrations.
+        match index.filter(|_| run.session_dir == loaded.dir) {
+            Some(k) => {
+                if ui.link(text).on_hover_text("Show this demonstration").clicked() {
+                    commands.push(Command::SelectDemo(k));
+                }
+            }
+            None => {
+                ui.label(text);
+            }
+        }
+    }
+}
+
+fn sweep_plot(ui: &mut egui::Ui, runs: &[FinishedRun]) {
+    let mut sweeps: BTreeMap<&str, Vec<[f64; 2]>> = BTreeMap::new();
+    for r in runs {
+        if let Some(s) = &r.sweep {
+            sweeps.entry(s).or_default().push([r.result.states as f64, r.result.evaluation.counts.acc()]);
+        }
+    }
+    if sweeps.is_empty() {
+        return;
+    }
+    ui.separator();
+    ui.heading("Accuracy against emitting states");
+    Plot::new("sweep")
+        .height(200.0)
+        .legend(Legend::default())
+        .x_axis_label("emitting states (grasps, RLS, GARBAGE)")
+        .y_axis_label("accuracy (%)")
+        .show(ui, |plot| {
+            for (name, pts) in sweeps {
+                plot.line(Line::new(name.to_string(), pts.clone()));
+                plot.points(Points::new(name.to_string(), pts).radius(4.0));
+            }
+        });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> Session {
+        Session::load(&crate::ui::default_session_dir()).expect("the bundled sample loads")
+    }
+
+    #[test]
+    fn the_default_form_is_the_thesis_system() {
+        let spec = TrainingForm::default().spec();
+        assert_eq!(spec, TrainSpec::thesis());
+    }
+
+    #[test]
+    fn the_form_maps_every_choice_into_the_spec() {
+        let form = TrainingForm {
+            features: FeatureSet::Ang,
+            grasp: GroupForm { states: 5, topology: TopologyKind::WithSkips },
+            garbage: GroupForm { states: 4, topology: TopologyKind::LeftToRight },
+            mixtures: 2,
+            iterations: 3,
+            garbage_insertion: GarbageInsertion::None,
+            init: InitMode::Bootstrap,
+            tune_penalty: false,
+            penalty: -300.0,
+            ..TrainingForm::default()
+        };
+        let spec = form.spec();
+        assert_eq!(spec.features, FeatureSet::Ang.config());
+        assert_eq!(spec.topologies.grasp, Topology::LeftToRight { states: 5, skip: true });
+        assert_eq!(spec.topologies.garbage, Topology::LeftToRight { states: 4, skip: false });
+        assert_eq!(spec.topologies.release, Topology::LeftToRight { states: 9, skip: false });
+        assert_eq!((spec.mixtures, spec.iterations), (2, 3));
+        assert!(!spec.prep.garbage_between_pairs && !spec.prep.garbage_at_ends);
+        assert_eq!(spec.init, InitMode::Bootstrap);
+        assert!(!spec.tune_penalty);
+        assert_eq!(spec.decode.insertion_penalty, -300.0);
+    }
+
+    #[test]
+    fn requests_pick_the_split_and_the_users() {
+        let s = sample();
+        let mut form = TrainingForm { train_on: TrainOn::TestSplit, ..TrainingForm::default() };
+        form.excluded_users.insert("User1".into());
+        let r = form.request(&s, "x", false).expect("a request");
+        assert_eq!(r.train_ids.len(), s.split.test.len() - 2);
+        assert!(r.train_ids.iter().all(|id| s.split.test.contains(id) && !id.starts_with("u1_")));
+        assert!(r.test_ids.iter().all(|id| s.split.train.contains(id) && !id.starts_with("u1_")));
+        assert!(r.sweep.is_empty());
+        let r = form.request(&s, "x", true).expect("a sweep");
+        assert_eq!(r.sweep, vec![3, 5, 7, 9]);
+    }
+
+    #[test]
+    fn a_bad_sweep_list_is_an_error_not_a_panic() {
+        let form = TrainingForm { sweep: "3, five".into(), ..TrainingForm::default() };
+        let e = form.sweep_states().expect_err("refused");
+        assert!(e.contains("\"five\""), "{e}");
+        assert!(TrainingForm { sweep: " ".into(), ..TrainingForm::default() }.sweep_states().is_err());
+        assert!(TrainingForm { sweep: "0".into(), ..TrainingForm::default() }.sweep_states().is_err());
+        assert_eq!(TrainingForm { sweep: "2;4 6".into(), ..TrainingForm::default() }.sweep_states(), Ok(vec![2, 4, 6]));
+    }
+
+    #[test]
+    fn the_markdown_table_has_a_row_per_user_and_a_column_per_run() {
+        let s = Arc::new(sample());
+        let mut jobs = TrainingJobs::default();
+        let form = TrainingForm {
+            grasp: GroupForm { states: 3, topology: TopologyKind::LeftToRight },
+            iterations: 2,
+            tune_penalty: false,
+            ..TrainingForm::default()
+        };
+        for _ in 0..2 {
+            let req = form.request(&s, &jobs.next_name(), false).expect("request");
+            jobs.start(Arc::clone(&s), Path::new("x"), req);
+            jobs.wait();
+        }
+        assert_eq!(jobs.message(), Some("run-2 finished"));
+        let runs: Vec<&RunResult> = jobs.runs().iter().map(|r| &r.result).collect();
+        let md = accuracy_markdown(&runs);
+        let lines: Vec<&str> = md.lines().collect();
+        // Header, rule, four users, the overall row.
+        assert_eq!(lines.len(), 7, "{md}");
+        assert!(lines[0].contains("run-1 (Ang+Tac, 3 states, 2 passes, flat)") && lines[0].contains("run-2"));
+        assert!(lines[2].starts_with("| User1 | Acc "));
+        assert!(lines[6].starts_with("| all users | Acc ") && lines[6].contains("N=24]"), "{}", lines[6]);
+        assert_eq!(lines[6].matches("N=24").count(), 2);
+    }
+}

@@ -1,0 +1,192 @@
+//! The training window driven through AccessKit (issue 4 items 8 and 10):
+//! a small run on the bundled sample trains in the background, its results
+//! show, a run can be adopted, cancelled, or refused, and a sweep plots
+//! accuracy against states. Runs are awaited by stepping the harness until
+//! the app reports the run done, within a generous step bound; nothing here
+//! asserts on time.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use egui::Role;
+use egui_kittest::kittest::Queryable;
+use egui_kittest::Harness;
+use grasplab::ui::training::accuracy_cell;
+use grasplab::ui::{browser, GraspApp};
+
+/// Steps allowed for a run to end; each step sleeps 10 ms, so this is over a
+/// minute of wall time, far more than a small run needs even on a busy machine.
+const MAX_STEPS: usize = 8000;
+
+fn sample() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("sessions/sample")
+}
+
+fn harness() -> Harness<'static, GraspApp> {
+    let dir = sample();
+    let mut h =
+        Harness::builder().with_size(egui::vec2(1400.0, 1000.0)).build_eframe(move |cc| GraspApp::new(cc, Some(&dir)));
+    h.run();
+    h.get_by_label("Train…").click();
+    h.run();
+    h
+}
+
+fn model_set_names(h: &Harness<'_, GraspApp>) -> Vec<String> {
+    h.state().session().map(|l| l.session.model_sets.iter().map(|m| m.name.clone()).collect()).unwrap_or_default()
+}
+
+/// Sets a labelled number field the way assistive technology does.
+fn set_number(h: &mut Harness<'_, GraspApp>, label: &str, value: f64) {
+    h.get_by_role_and_label(Role::SpinButton, label).set_value_accesskit(value);
+    h.run();
+}
+
+/// Steps until the run under way has ended; returns the steps taken.
+fn wait_for_run(h: &mut Harness<'_, GraspApp>) -> usize {
+    for step in 1..=MAX_STEPS {
+        h.step();
+        if h.state().training().jobs.active().is_none() {
+            h.run();
+            return step;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    panic!("the run did not end within {MAX_STEPS} steps");
+}
+
+#[test]
+fn a_small_run_trains_in_the_background_and_shows_its_results() {
+    let mut h = harness();
+    let before = model_set_names(&h);
+    // A small system: 3 states, 3 passes (penalty tuning stays on: on 8
+    // training demonstrations it takes a fraction of a second).
+    for group in ["Grasps", "RLS", "GARBAGE"] {
+        set_number(&mut h, group, 3.0);
+    }
+    set_number(&mut h, "Iterations", 3.0);
+    h.get_by_label("Start training").click();
+    h.run();
+    assert!(h.state().training().jobs.active().is_some(), "{:?}", h.state().training().jobs.message());
+    let t = Instant::now();
+    let steps = wait_for_run(&mut h);
+    eprintln!("the small run ended after {steps} steps, {:.2} s", t.elapsed().as_secs_f64());
+
+    let jobs = &h.state().training().jobs;
+    assert_eq!(jobs.message(), Some("run-1 finished"));
+    h.get_by_label("run-1 finished");
+    assert_eq!(jobs.runs().len(), 1);
+    let run = jobs.runs()[0].result.clone();
+    // The form's choices reached the engine.
+    assert_eq!(run.models.spec.iterations, 3);
+    assert_eq!(run.states, 3);
+    assert_eq!(run.models.report.iterations.len(), 3);
+    assert!(run.models.spec.tune_penalty);
+    // The test split was recognised: 8 demonstrations of 3 grasps each.
+    assert_eq!(run.test_ids.len(), 8);
+    assert_eq!(run.evaluation.counts.n, 24);
+    // The thesis-style table: a row per user and the overall row.
+    h.get_by_label("all users");
+    h.get_by_label(&accuracy_cell(&run.evaluation.counts));
+    assert_eq!(run.per_user.len(), 4);
+    for c in run.per_user.values() {
+        assert!(!h.get_all_by_label(&accuracy_cell(c)).collect::<Vec<_>>().is_empty());
+    }
+    h.get_by_label_contains("grasp start / end error");
+    // The confusion matrix: click a cell and its errors are listed.
+    let conf = &run.evaluation.confusion;
+    let (r, c) = (0..conf.labels.len())
+        .flat_map(|r| (0..conf.labels.len()).map(move |c| (r, c)))
+        .find(|&(r, c)| conf.counts[r][c] > 0)
+        .expect("some grasp was recognised");
+    let cell = format!("{} recognised as {}: {}", conf.labels[r], conf.labels[c], conf.counts[r][c]);
+    // Lower in the window's scroll area than the harness shows: click through AccessKit.
+    h.get_by_label(&cell).click_accesskit();
+    h.run();
+    h.get_by_label_contains(&format!("{} recognised as {}: ", conf.labels[r], conf.labels[c]));
+    // Nothing changed in the session until the run is adopted.
+    assert_eq!(model_set_names(&h), before);
+
+    h.get_by_label("Adopt run-1").click_accesskit();
+    h.run();
+    let mut expected = before.clone();
+    expected.push("run-1".into());
+    assert_eq!(model_set_names(&h), expected);
+    let loaded = h.state().session().expect("still open");
+    for id in &run.test_ids {
+        let d = loaded.session.demonstration(id).expect("test demo");
+        assert_eq!(d.hypothesis.as_ref().map(|x| x.model_set.as_str()), Some("run-1"));
+    }
+    // The browser's error counts are the run's for the test demonstrations.
+    for (k, d) in loaded.session.demonstrations.iter().enumerate() {
+        if let Some(c) = run.evaluation.per_utterance.get(&d.id) {
+            assert_eq!(loaded.counts[k], Some(*c), "{}", d.id);
+        }
+        h.get_by_label(&browser::row_label(loaded, k));
+    }
+    h.get_by_label_contains("adopted run-1");
+}
+
+#[test]
+fn a_cancelled_run_leaves_the_models_untouched_and_says_so() {
+    let mut h = harness();
+    let before = model_set_names(&h);
+    h.state_mut().training_mut().form.iterations = 400;
+    h.get_by_label("Start training").click();
+    h.run();
+    // Cancel once training is under way (the engine reports progress).
+    let mut started = false;
+    for _ in 0..MAX_STEPS {
+        h.step();
+        if h.state().training().jobs.active().is_some_and(|r| r.status().progress.is_some()) {
+            started = true;
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(started, "the run never reported progress");
+    h.get_by_label_contains("run-1: training, pass");
+    h.get_by_label("Cancel").click();
+    wait_for_run(&mut h);
+    let jobs = &h.state().training().jobs;
+    assert!(jobs.runs().is_empty());
+    let m = jobs.message().expect("a message").to_string();
+    assert!(m.contains("cancelled") && m.contains("unchanged"), "{m}");
+    h.get_by_label(&m);
+    assert_eq!(model_set_names(&h), before);
+}
+
+#[test]
+fn a_run_without_training_data_is_refused_in_the_window() {
+    let mut h = harness();
+    let before = model_set_names(&h);
+    for u in ["User1", "User2", "User3", "User4"] {
+        h.get_by_role_and_label(Role::CheckBox, u).click();
+        h.run();
+    }
+    h.get_by_label("Start training").click();
+    h.run();
+    assert!(h.state().training().jobs.active().is_none());
+    h.get_by_label_contains("not started: no demonstrations to train on");
+    assert_eq!(model_set_names(&h), before);
+}
+
+#[test]
+fn a_sweep_plots_accuracy_against_states() {
+    let mut h = harness();
+    set_number(&mut h, "Iterations", 2.0);
+    h.get_by_role_and_label(Role::TextInput, "over states").set_text_value_accesskit("2, 4");
+    h.run();
+    h.get_by_label("Start sweep").click();
+    h.run();
+    wait_for_run(&mut h);
+    let jobs = &h.state().training().jobs;
+    assert_eq!(jobs.message(), Some("run-1 finished"));
+    let got: Vec<(usize, String)> = jobs.runs().iter().map(|r| (r.result.states, r.name().to_string())).collect();
+    assert_eq!(got, vec![(2, "run-1-s2".to_string()), (4, "run-1-s4".to_string())]);
+    assert!(jobs.runs().iter().all(|r| r.sweep.as_deref() == Some("run-1")));
+    h.get_by_label("Accuracy against emitting states");
+    // Both systems side by side in the table.
+    h.get_by_label("Adopt run-1-s2");
+    h.get_by_label("Adopt run-1-s4");
+}
