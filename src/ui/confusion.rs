@@ -75,7 +75,7 @@ pub fn confusion_heatmap(ui: &mut egui::Ui, c: &Confusion, selected: Option<&Con
     );
     let total_insertions: usize = c.insertions.iter().sum();
     let mut clicked = None;
-    let id = ui.id().with("confusion");
+    let id = ui.make_persistent_id("confusion");
     // (row, column, count, row total, is a hit, the cell)
     let mut cells = Vec::with_capacity((n + 1) * (n + 1));
     for i in 0..n {
