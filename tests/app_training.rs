@@ -103,7 +103,10 @@ fn a_small_run_trains_in_the_background_and_shows_its_results() {
     // Lower in the window's scroll area than the harness shows: click through AccessKit.
     h.get_by_label(&cell).click_accesskit();
     h.run();
-    h.get_by_label_contains(&format!("{} recognised as {}: ", conf.labels[r], conf.labels[c]));
+    let (rl, hl) = (Some(conf.labels[r].clone()), Some(conf.labels[c].clone()));
+    let errors = run.evaluation.errors.iter().filter(|e| e.reference == rl && e.hypothesis == hl).count();
+    assert_eq!(errors, if r == c { 0 } else { conf.counts[r][c] });
+    h.get_by_label(&format!("{} recognised as {}: {errors} errors", conf.labels[r], conf.labels[c]));
     // Nothing changed in the session until the run is adopted.
     assert_eq!(model_set_names(&h), before);
 
