@@ -258,10 +258,10 @@ fn the_error_inspector_lists_errors_and_jumps_to_them() {
         let l = h.state().session().expect("open");
         grasplab::ui::inspector::all_errors(l)[0].cell()
     };
-    h.get_by_label(&format!("confusion {} -> {}", cell.0, cell.1)).click();
+    h.get_by_label_contains(&cell.describe()).click();
     h.run();
     assert_eq!(h.state().inspector().filter.as_ref(), Some(&cell));
-    h.get_by_label_contains(&format!("Showing {} -> {} only", cell.0, cell.1));
+    h.get_by_label_contains(&format!("Showing {} only", cell.describe()));
 }
 
 #[test]

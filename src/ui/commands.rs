@@ -6,6 +6,7 @@
 use std::path::PathBuf;
 
 use super::timeline::TimeView;
+use super::training_run::RunRequest;
 use crate::cli::import_export::{DemoImport, TierFormat};
 use crate::model::label_edit::LabelEdit;
 use crate::model::Segment;
@@ -45,6 +46,16 @@ pub enum Command {
     OpenSession(PathBuf),
     /// Close the error window.
     DismissError,
+    /// Open or close the training window.
+    ToggleTraining,
+    /// Start a training run (or sweep) in the background on the open session.
+    StartTraining(Box<RunRequest>),
+    /// Ask the run under way to stop.
+    CancelTraining,
+    /// Use a finished run's models (by its index among the finished runs):
+    /// its model set and test-split hypotheses go into the session in memory
+    /// and the session is re-scored.
+    AdoptRun(usize),
     // The File menu (src/ui/file_menu.rs); `GraspApp::apply_file_command` handles these.
     /// Drop the recent sessions whose folder no longer holds a session.
     ForgetMissingRecent,
@@ -126,8 +137,8 @@ pub enum Command {
     NextError,
     /// Jump to the previous error.
     PrevError,
-    /// Filter the inspector to one confusion cell (reference, hypothesis), or clear the filter.
-    FilterErrors(Option<(String, String)>),
+    /// Filter the inspector to one confusion cell, or clear the filter.
+    FilterErrors(Option<super::confusion::ConfusionCell>),
     /// Select a span of time (seconds) or clear the selection.
     Select(Option<(f64, f64)>),
     /// Loop playback inside the selection, or stop looping.

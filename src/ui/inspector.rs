@@ -6,18 +6,17 @@
 use egui::Color32;
 
 use super::commands::Command;
+use super::confusion::ConfusionCell;
 use super::loaded::LoadedSession;
-use crate::model::score::{Confusion, ErrorKind, ErrorRecord};
+use crate::model::score::{ErrorKind, ErrorRecord};
 
 /// What the inspector shows.
 #[derive(Debug, Clone, PartialEq)]
 pub struct InspectorState {
     /// Whether its window is open.
     pub open: bool,
-    /// Only errors between this reference and this hypothesis label (a
-    /// confusion cell; "-" stands for a deletion's missing hypothesis or an
-    /// insertion's missing reference).
-    pub filter: Option<(String, String)>,
+    /// Only the errors of this confusion cell.
+    pub filter: Option<ConfusionCell>,
     /// The error last jumped to (index into [`all_errors`]).
     pub current: Option<usize>,
 }
@@ -56,10 +55,9 @@ impl Located<'_> {
         }
     }
 
-    /// The reference and hypothesis labels as a confusion cell.
-    pub fn cell(&self) -> (String, String) {
-        let or_dash = |l: &Option<String>| l.clone().unwrap_or_else(|| "-".into());
-        (or_dash(&self.record.reference), or_dash(&self.record.hypothesis))
+    /// The confusion cell the error is counted in.
+    pub fn cell(&self) -> ConfusionCell {
+        ConfusionCell { reference: self.record.reference.clone(), hypothesis: self.record.hypothesis.clone() }
     }
 }
 
@@ -102,7 +100,8 @@ pub fn row_label(loaded: &LoadedSession, e: &Located<'_>) -> String {
     let d = &loaded.session.demonstrations[e.demo];
     let t0 = d.timestamps.first().copied().unwrap_or(0.0);
     let t = d.timestamps.get(e.start_frame()).map_or(0.0, |t| t - t0);
-    let (r, h) = e.cell();
+    let or_dash = |l: &Option<String>| l.clone().unwrap_or_else(|| "-".into());
+    let (r, h) = (or_dash(&e.record.reference), or_dash(&e.record.hypothesis));
     format!("{}  {}  {r} -> {h}  {t:.2} s", kind_name(e.record.kind), d.id)
 }
 
@@ -127,8 +126,8 @@ pub fn inspector_window(
         let scope = if loaded.session.split.test.is_empty() { "all demonstrations" } else { "the test split" };
         ui.label(format!("{} errors in {scope}: {s} substitutions, {d} deletions, {i} insertions", errors.len()));
         ui.horizontal(|ui| match &state.filter {
-            Some((r, h)) => {
-                ui.label(format!("Showing {r} -> {h} only"));
+            Some(cell) => {
+                ui.label(format!("Showing {} only", cell.describe()));
                 if ui.button("Show all").clicked() {
                     commands.push(Command::FilterErrors(None));
                 }
@@ -139,7 +138,7 @@ pub fn inspector_window(
         });
         ui.separator();
         egui::CollapsingHeader::new("Confusion matrix").default_open(true).show(ui, |ui| {
-            if let Some(cell) = confusion_grid(ui, &loaded.confusion, state.filter.as_ref()) {
+            if let Some(cell) = super::confusion::confusion_heatmap(ui, &loaded.confusion, state.filter.as_ref()) {
                 commands.push(Command::FilterErrors(Some(cell)));
             }
         });
@@ -167,77 +166,4 @@ pub fn inspector_window(
     if open != state.open {
         commands.push(Command::ToggleInspector);
     }
-}
-
-/// The confusion matrix as a grid of heat-coloured cells, reference labels down
-/// the side and hypothesis labels along the top, deletions and insertions in a
-/// last column and row ("-"). Returns the cell clicked.
-fn confusion_grid(ui: &mut egui::Ui, c: &Confusion, filter: Option<&(String, String)>) -> Option<(String, String)> {
-    // Only labels that occur, so a 17-class inventory stays readable.
-    let used: Vec<usize> = (0..c.labels.len())
-        .filter(|&k| {
-            c.counts[k].iter().any(|&n| n > 0)
-                || c.counts.iter().any(|row| row[k] > 0)
-                || c.deletions[k] > 0
-                || c.insertions[k] > 0
-        })
-        .collect();
-    if used.is_empty() {
-        ui.label("No scored hypotheses.");
-        return None;
-    }
-    let max = c.counts.iter().flatten().chain(&c.deletions).chain(&c.insertions).copied().max().unwrap_or(1).max(1);
-    let mut clicked = None;
-    let cell = egui::vec2(34.0, 20.0);
-    egui::Grid::new("confusion_grid").spacing([2.0, 2.0]).show(ui, |ui| {
-        ui.label("ref \\ hyp");
-        for &h in &used {
-            ui.label(egui::RichText::new(&c.labels[h]).small());
-        }
-        ui.label(egui::RichText::new("-").small()).on_hover_text("deleted");
-        ui.end_row();
-        let mut cell_ui = |ui: &mut egui::Ui, n: usize, r: &str, h: &str, diagonal: bool| {
-            let (rect, resp) = ui.allocate_exact_size(cell, egui::Sense::click());
-            let heat = n as f32 / max as f32;
-            let fill = if n == 0 {
-                ui.visuals().extreme_bg_color
-            } else if diagonal {
-                Color32::from_rgb(30, (60.0 + 140.0 * heat) as u8, 60)
-            } else {
-                crate::render::heatmap::heat_color(heat, false)
-            };
-            ui.painter().rect_filled(rect, 2.0, fill);
-            if filter.is_some_and(|(fr, fh)| fr == r && fh == h) {
-                ui.painter().rect_stroke(rect, 2.0, egui::Stroke::new(2.0, Color32::WHITE), egui::StrokeKind::Inside);
-            }
-            if n > 0 {
-                ui.painter().text(
-                    rect.center(),
-                    egui::Align2::CENTER_CENTER,
-                    n.to_string(),
-                    egui::FontId::monospace(11.0),
-                    Color32::WHITE,
-                );
-            }
-            resp.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Button, true, format!("confusion {r} -> {h}")));
-            let resp = resp.on_hover_text(format!("{r} recognised as {h}: {n}"));
-            if resp.clicked() && n > 0 && !diagonal {
-                clicked = Some((r.to_string(), h.to_string()));
-            }
-        };
-        for &r in &used {
-            ui.label(egui::RichText::new(&c.labels[r]).small());
-            for &h in &used {
-                cell_ui(ui, c.counts[r][h], &c.labels[r], &c.labels[h], r == h);
-            }
-            cell_ui(ui, c.deletions[r], &c.labels[r], "-", false);
-            ui.end_row();
-        }
-        ui.label(egui::RichText::new("-").small()).on_hover_text("inserted");
-        for &h in &used {
-            cell_ui(ui, c.insertions[h], "-", &c.labels[h], false);
-        }
-        ui.end_row();
-    });
-    clicked
 }

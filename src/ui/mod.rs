@@ -9,10 +9,13 @@
 //! - [`editing`], [`history`], [`recovery`]: label correction with undo, redo and
 //!   a recovery file; [`inspector`]: the table of recognition errors;
 //! - [`file_menu`]: the File menu; [`import_dialog`], [`tier_files`]: CSV and tier
-//!   import, tier export; [`settings`]: what persists between runs.
+//!   import, tier export; [`settings`]: what persists between runs;
+//! - [`training`]: the training window, over [`training_run`] (the background
+//!   runner) and [`confusion`] (the clickable confusion matrix).
 
 pub mod browser;
 pub mod commands;
+pub mod confusion;
 pub mod editing;
 pub mod file_menu;
 pub mod hand_view;
@@ -27,8 +30,11 @@ pub mod shortcuts;
 pub mod tactile;
 pub mod tier_files;
 pub mod timeline;
+pub mod training;
+pub mod training_run;
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 pub use commands::{Command, Resolution};
 use editing::{Pending, Status};
@@ -105,6 +111,7 @@ pub struct GraspApp {
     /// The context of the last frame (to close the window after a question).
     ctx: Option<egui::Context>,
     files: file_menu::FileState,
+    training: training::TrainingPanel,
 }
 
 impl GraspApp {
@@ -145,6 +152,7 @@ impl GraspApp {
             selection: None,
             ctx: Some(cc.egui_ctx.clone()),
             files: file_menu::FileState::new(settings),
+            training: training::TrainingPanel::default(),
         };
         app.playback.set_speed(app.files.settings.speed);
         if let Some(dir) = session_dir {
@@ -211,6 +219,52 @@ impl GraspApp {
     /// The status line.
     pub fn status(&self) -> Option<&Status> {
         self.status.as_ref()
+    }
+
+    /// The training window's state.
+    pub fn training(&self) -> &training::TrainingPanel {
+        &self.training
+    }
+
+    /// The training window's state, to change (tests set up its form here).
+    pub fn training_mut(&mut self) -> &mut training::TrainingPanel {
+        &mut self.training
+    }
+
+    /// Starts a run on a snapshot of the open session: later edits in the
+    /// app do not change what the run trains on.
+    fn start_training(&mut self, request: training_run::RunRequest) {
+        let Some(l) = &self.loaded else {
+            self.training.jobs.set_message("open a session first");
+            return;
+        };
+        self.training.jobs.start(Arc::new(l.session.clone()), &l.dir, request);
+    }
+
+    /// Adopts finished run `index`: the one place a run changes the session
+    /// (see [`training_run::adopt`]). The session is re-scored so the
+    /// browser's error counts follow; on failure it stays as it was.
+    fn adopt_run(&mut self, index: usize) {
+        let Some(run) = self.training.jobs.runs().get(index) else { return };
+        let Some(l) = &self.loaded else { return };
+        if run.session_dir != l.dir {
+            let m = format!("{} was trained on {}, not on the open session", run.name(), run.session_dir.display());
+            self.training.jobs.set_message(m);
+            return;
+        }
+        let mut session = l.session.clone();
+        let name = run.name().to_string();
+        match training_run::adopt(&mut session, &run.result) {
+            Ok(()) => {
+                // One undoable change: the model sets and every hypothesis it replaced.
+                let patches = history::diff(&l.session, &session);
+                self.commit(history::Change { what: format!("adopt the models of {name}"), patches });
+                self.training.jobs.set_message(format!(
+                    "adopted {name}: its models and test-split hypotheses are in the session (not saved yet)"
+                ));
+            }
+            Err(e) => self.training.jobs.set_message(format!("could not adopt {name}: {e:#}")),
+        }
     }
 
     fn open(&mut self, dir: &Path) {
@@ -395,6 +449,10 @@ impl GraspApp {
                     self.set_status("Shift-drag on the timeline to select the span to loop", false);
                 }
             }
+            Command::ToggleTraining => self.training.open = !self.training.open,
+            Command::StartTraining(request) => self.start_training(*request),
+            Command::CancelTraining => self.training.jobs.cancel(),
+            Command::AdoptRun(index) => self.adopt_run(index),
             c @ (Command::ImportDemos(_) | Command::ReplaceReference { .. }) => self.edit_session(c),
             c @ (Command::ForgetMissingRecent
             | Command::ShowImportDialog
@@ -481,6 +539,9 @@ impl GraspApp {
             }
             if ui.add_enabled(has, egui::Button::new("Errors…")).on_hover_text("E: the error inspector").clicked() {
                 commands.push(Command::ToggleInspector);
+            }
+            if ui.button("Train…").on_hover_text("Training runs: train, test and compare systems").clicked() {
+                commands.push(Command::ToggleTraining);
             }
             if ui.button("Help").on_hover_text("F1: the shortcuts").clicked() {
                 commands.push(Command::ToggleHelp);
@@ -632,7 +693,11 @@ impl eframe::App for GraspApp {
         self.ctx = Some(ctx.clone());
         // Shortcuts first, so a focused button never eats Space or the arrows.
         let mut commands = std::mem::take(&mut self.commands);
-        commands.extend(shortcuts::consume(&ctx, &self.shortcuts));
+        // Not while typing: Space and the arrows belong to the text field then.
+        if !ctx.text_edit_focused() {
+            commands.extend(shortcuts::consume(&ctx, &self.shortcuts));
+        }
+        self.training.jobs.poll();
 
         let dt = ctx.input(|i| i.stable_dt) as f64;
         self.playback.advance(dt, &self.axis);
@@ -656,6 +721,7 @@ impl eframe::App for GraspApp {
             ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
             commands.push(Command::RequestClose);
         }
+        training::training_window(&ctx, &mut self.training, self.loaded.as_ref(), &mut commands);
 
         let mut open = self.show_help;
         shortcuts::help_window(&ctx, &mut open, &self.shortcuts);
