@@ -138,7 +138,8 @@ fn a_failed_save_leaves_the_old_files() {
     let file = dir.join("plain_file");
     fs::write(&file, b"x").expect("write");
     let err = s.save(&file.join("session")).expect_err("save under a file must fail");
-    assert!(matches!(err, DataError::Io { .. }), "{err}");
+    assert!(matches!(&err, DataError::SaveFailed { source, .. } if matches!(**source, DataError::Io { .. })), "{err}");
+    assert!(err.to_string().contains("nothing was changed on disk"), "{err}");
     assert_eq!(fs::read(&file).expect("read"), b"x");
 }
 

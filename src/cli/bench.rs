@@ -34,6 +34,9 @@ pub struct BenchArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Another benchmark (`load`); without one, decoding and training.
+    #[command(subcommand)]
+    pub command: Option<super::bench_load::BenchCommand>,
 }
 
 /// The figures a run prints.
@@ -77,6 +80,9 @@ fn thesis_topology() -> TopologyConfig {
 
 /// Runs the benchmark and prints it.
 pub fn run(args: &BenchArgs, mem: &dyn MemoryProbe) -> Result<()> {
+    if let Some(cmd) = &args.command {
+        return super::bench_load::run(cmd, mem);
+    }
     let report = measure(args, mem)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);

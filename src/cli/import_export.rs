@@ -19,7 +19,7 @@ use crate::data::session::SESSION_FILE;
 use crate::data::{Demonstration, DeviceProfile, FeatureSet, Session, UserRecord};
 use crate::experiment::pipeline::{features_of, TrainSpec, TrainedModels};
 use crate::formats::contact::reference_from_contacts;
-use crate::formats::csv_import::{median_period, read_csv_file, resample, CsvMapping};
+use crate::formats::csv_import::{median_period, read_csv_file_with, resample, CsvMapping, InterpolatedRun, NonFinite};
 use crate::formats::eaf::{read_eaf_file, write_eaf_file};
 use crate::formats::htk_label::{
     read_lab_segments_file, segments_to_labels, transcription_to_labels, write_lab_file, write_mlf_file, Mlf, MlfEntry,
@@ -128,6 +128,12 @@ pub struct ImportCsvArgs {
     /// Which split the new demonstrations join.
     #[arg(long, value_enum, default_value = "none")]
     pub split: SplitJoin,
+    /// Replace NaN and infinite cells by linear interpolation between the
+    /// finite values around them in the same column, with a warning naming
+    /// how many and where. Without it such a file is refused with its line and
+    /// column. Time cells must always be finite.
+    #[arg(long)]
+    pub interpolate_non_finite: bool,
     /// The CSV files.
     #[arg(required = true, value_name = "FILES")]
     pub files: Vec<PathBuf>,
@@ -331,6 +337,37 @@ fn transcription_for(session: &Session, grasps: &[String]) -> Result<Vec<String>
     Ok(out)
 }
 
+/// The warning for interpolated cells: how many, and where (the first few runs).
+pub fn interpolation_warning(file: &str, runs: &[InterpolatedRun]) -> String {
+    const SHOWN: usize = 5;
+    let values: usize = runs.iter().map(|r| r.frames.1 - r.frames.0 + 1).sum();
+    let places: Vec<String> = runs
+        .iter()
+        .take(SHOWN)
+        .map(|r| {
+            let lines = if r.lines.0 == r.lines.1 {
+                format!("line {}", r.lines.0)
+            } else {
+                format!("lines {}-{}", r.lines.0, r.lines.1)
+            };
+            let frames = if r.frames.0 == r.frames.1 {
+                format!("frame {}", r.frames.0)
+            } else {
+                format!("frames {}-{}", r.frames.0, r.frames.1)
+            };
+            format!("column {} ({}) {lines} ({frames})", r.column, r.channel)
+        })
+        .collect();
+    let more = if runs.len() > SHOWN { format!(" and {} more runs", runs.len() - SHOWN) } else { String::new() };
+    format!(
+        "{file}: interpolated {values} non-finite value{} in {} run{}: {}{more}",
+        if values == 1 { "" } else { "s" },
+        runs.len(),
+        if runs.len() == 1 { "" } else { "s" },
+        places.join("; ")
+    )
+}
+
 /// Runs `import csv`.
 pub fn import_csv(a: &ImportCsvArgs) -> Result<()> {
     let mapping = CsvMapping::load(&a.mapping)?;
@@ -389,7 +426,11 @@ pub fn import_csv(a: &ImportCsvArgs) -> Result<()> {
     let mut notes = Vec::new();
     for f in &a.files {
         let name = show(f);
-        let mut rec = read_csv_file(f, &mapping, &session.profile)?;
+        let policy = if a.interpolate_non_finite { NonFinite::Interpolate } else { NonFinite::Refuse };
+        let (mut rec, repaired) = read_csv_file_with(f, &mapping, &session.profile, policy)?;
+        if !repaired.is_empty() {
+            eprintln!("warning: {}", interpolation_warning(&name, &repaired));
+        }
         if let Some(hz) = a.resample {
             rec = resample(&rec, hz, &name)?;
         }

@@ -50,6 +50,32 @@ pub enum DataError {
         /// What is wrong.
         reason: String,
     },
+    /// A save failed while writing its new files: nothing on disk was changed.
+    #[error("{dir}: the save failed and nothing was changed on disk (the previous files are intact): {source}")]
+    SaveFailed {
+        /// The folder being saved.
+        dir: PathBuf,
+        /// What failed.
+        #[source]
+        source: Box<DataError>,
+    },
+    /// A save failed while renaming its new files into place: the first
+    /// `replaced` files have their new version, the others their old one.
+    #[error(
+        "{dir}: the save stopped after replacing {replaced} of {total} files (each file is a complete old or new \
+         version; save again): {source}"
+    )]
+    SavePartial {
+        /// The folder being saved.
+        dir: PathBuf,
+        /// Files replaced.
+        replaced: usize,
+        /// Files to replace.
+        total: usize,
+        /// What failed.
+        #[source]
+        source: Box<DataError>,
+    },
     /// A value is NaN or infinite.
     #[error("{place}: non-finite value {value} at frame {frame}, channel {channel}")]
     NonFinite {

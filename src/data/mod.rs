@@ -14,6 +14,7 @@ pub mod dof;
 pub mod error;
 pub mod features;
 pub mod profile;
+pub mod repair;
 pub mod session;
 
 pub use calibration::{Calibration, ChannelCalibration};
@@ -22,6 +23,7 @@ pub use dof::Dof;
 pub use error::{DataError, DataResult};
 pub use features::{extract, FeatureBlock, FeatureConfig, FeatureSet, Features};
 pub use profile::{ChannelDef, ChannelKind, DeviceProfile, Place, SensorMask};
+pub use repair::{interpolate_non_finite, RepairError, RepairedRun};
 pub use session::{
     CalibrationPoses, LabelSet, ModelSetRecord, RecognitionResult, Session, Split, UserRecord, SCHEMA_VERSION,
 };

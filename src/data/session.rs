@@ -9,9 +9,11 @@
 //! Every file carries a `schema_version`. The current version loads directly;
 //! older versions are migrated in memory (the file is rewritten in the current
 //! version only on the next save); a newer version is refused with
-//! [`DataError::NewerSchema`] and the file is not touched. Saves are atomic per
-//! file ([`super::atomic`]): demonstrations first, the index last, so the index
-//! never names a half-written demonstration.
+//! [`DataError::NewerSchema`] and the file is not touched. Saves are atomic
+//! ([`super::atomic::StagedFiles`]): every file is written and fsynced under a
+//! temporary name, then all are renamed into place, the index last, so a save
+//! that fails while writing changes nothing ([`DataError::SaveFailed`]) and the
+//! index never names a half-written demonstration.
 //!
 //! Version history:
 //! - 1: the profile was named, not embedded (only built-in profiles existed),
@@ -29,7 +31,7 @@ use serde_json::Value;
 
 use crate::model::{ClassInventory, Segment};
 
-use super::atomic::write_json_atomic;
+use super::atomic::{write_json_atomic, StagedFiles};
 use super::calibration::Calibration;
 use super::demonstration::Demonstration;
 use super::error::{DataError, DataResult};
@@ -295,12 +297,19 @@ impl Session {
         for d in &self.demonstrations {
             check_finite(d)?;
         }
+        let failed = |e: DataError| DataError::SaveFailed { dir: dir.to_path_buf(), source: Box::new(e) };
         let demos_dir = dir.join(DEMOS_DIR);
-        fs::create_dir_all(&demos_dir).map_err(|e| DataError::io(&demos_dir, "creating", e))?;
+        fs::create_dir_all(&demos_dir).map_err(|e| failed(DataError::io(&demos_dir, "creating", e)))?;
+        // Every file is written under a temporary name first and renamed only
+        // when all are on disk, the index last: a save that fails while
+        // writing (a full disk) changes nothing.
+        let mut staged = StagedFiles::new();
         let mut index = Vec::with_capacity(self.demonstrations.len());
         for d in &self.demonstrations {
             let rel = format!("{DEMOS_DIR}/{}.json", d.id);
-            write_json_atomic(&dir.join(&rel), &DemoFile { schema_version: SCHEMA_VERSION, demonstration: d }, false)?;
+            staged
+                .stage_json(&dir.join(&rel), &DemoFile { schema_version: SCHEMA_VERSION, demonstration: d }, false)
+                .map_err(failed)?;
             index.push(DemoIndexEntry { id: d.id.clone(), file: rel });
         }
         let file = SessionFile {
@@ -317,7 +326,13 @@ impl Session {
             model_sets: self.model_sets.clone(),
             results: self.results.clone(),
         };
-        write_json_atomic(&dir.join(SESSION_FILE), &file, true)
+        staged.stage_json(&dir.join(SESSION_FILE), &file, true).map_err(failed)?;
+        staged.commit().map_err(|e| DataError::SavePartial {
+            dir: dir.to_path_buf(),
+            replaced: e.replaced,
+            total: e.total,
+            source: Box::new(e.source),
+        })
     }
 
     /// Saves one demonstration's file (after an edit) without rewriting the
@@ -333,6 +348,18 @@ impl Session {
     pub fn load(dir: &Path) -> DataResult<Self> {
         let path = dir.join(SESSION_FILE);
         let file: SessionFile = read_versioned(&path, migrate_session)?;
+        // Duplicates are refused before any demonstration is read: an index
+        // naming one file a million times must not load it a million times.
+        let mut seen_ids = BTreeSet::new();
+        let mut seen_files = BTreeSet::new();
+        for entry in &file.demonstrations {
+            if !seen_ids.insert(entry.id.as_str()) || !seen_files.insert(entry.file.as_str()) {
+                return Err(DataError::invalid(
+                    path.display().to_string(),
+                    format!("the index names demonstration {:?} (file {:?}) twice", entry.id, entry.file),
+                ));
+            }
+        }
         let mut demonstrations = Vec::with_capacity(file.demonstrations.len());
         for entry in &file.demonstrations {
             let rel = Path::new(&entry.file);
@@ -407,6 +434,13 @@ fn check_finite(d: &Demonstration) -> DataResult<()> {
     Ok(())
 }
 
+/// The version field of a versioned file, the rest skipped.
+#[derive(Deserialize)]
+struct VersionPeek {
+    #[serde(default)]
+    schema_version: Option<Value>,
+}
+
 /// Reads a JSON file with a `schema_version`: current versions deserialise
 /// straight from the text (so type errors keep their line and column), older
 /// ones go through `migrate`, newer ones are refused.
@@ -415,8 +449,11 @@ fn read_versioned<T: serde::de::DeserializeOwned>(
     migrate: fn(Value, u64) -> Result<Value, String>,
 ) -> DataResult<T> {
     let text = fs::read_to_string(path).map_err(|e| DataError::io(path, "reading", e))?;
-    let value: Value = serde_json::from_str(&text).map_err(|e| DataError::json(path, &e))?;
-    let version = match value.get("schema_version") {
+    // Only the version is read first, skipping the rest without building a
+    // `Value` tree: a tree costs several times the file (32 bytes a number
+    // where the text has a few), and a demonstration file is mostly numbers.
+    let peek: VersionPeek = serde_json::from_str(&text).map_err(|e| DataError::json(path, &e))?;
+    let version = match &peek.schema_version {
         None => 1,
         Some(v) => v.as_u64().ok_or_else(|| {
             DataError::invalid(
@@ -431,6 +468,7 @@ fn read_versioned<T: serde::de::DeserializeOwned>(
     if version == SCHEMA_VERSION {
         return serde_json::from_str(&text).map_err(|e| DataError::json(path, &e));
     }
+    let value: Value = serde_json::from_str(&text).map_err(|e| DataError::json(path, &e))?;
     let migrated = migrate(value, version).map_err(|r| DataError::invalid(path.display().to_string(), r))?;
     serde_json::from_value(migrated).map_err(|e| DataError::Json {
         path: path.to_path_buf(),

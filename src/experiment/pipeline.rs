@@ -228,6 +228,7 @@ pub fn train(
         bail!("no training demonstrations (is the train split empty, or does the filter match nothing?)");
     }
     let obs: Vec<ObsMatrix> = train.par_iter().map(|d| features_of(session, d, spec)).collect::<Result<Vec<_>>>()?;
+    let input_notes = check_training_input(session, train, &obs, spec);
     let examples: Vec<Example<'_>> = train
         .iter()
         .zip(&obs)
@@ -280,6 +281,12 @@ pub fn train(
             }
         }
     }
+    // The engine floors variances and keeps unoccupied states, so this should
+    // never fire; if it does, the caller must not store the models.
+    models.validate().map_err(|e| {
+        anyhow!("training produced invalid models ({e}); nothing was saved, the previous models are unchanged")
+    })?;
+    report.notes.extend(input_notes);
     let mut tm = TrainedModels { name: name.to_string(), spec: spec.clone(), models, report };
     if spec.tune_penalty {
         let (p, acc) = tune_insertion_penalty(session, &tm, train)?;
@@ -290,6 +297,93 @@ pub fn train(
         ));
     }
     Ok((tm, false))
+}
+
+/// Checks what the engine cannot judge on its own and returns notes for the
+/// training report (each says what to do):
+/// - feature dimensions that are constant over the whole training set (a dead
+///   or unplugged sensor): they train, with the variance floor as their
+///   variance, but then dominate every likelihood;
+/// - grammar models no training transcription names: they keep their
+///   flat-start parameters;
+/// - demonstrations with fewer frames than their transcription's shortest
+///   path through the models (9 frames per grasp model by default): the
+///   engine skips them (when it must skip all, it fails with that advice).
+pub fn check_training_input(
+    session: &Session,
+    train: &[&Demonstration],
+    obs: &[ObsMatrix],
+    spec: &TrainSpec,
+) -> Vec<String> {
+    let mut notes = Vec::new();
+    let dim = obs.first().map_or(0, ObsMatrix::dim);
+    let mask = spec.mask.as_ref().unwrap_or(&session.mask);
+    let names = crate::data::features::feature_names(&spec.features, &session.profile, mask);
+    let mut constant = Vec::new();
+    for k in 0..dim {
+        let mut values = obs.iter().flat_map(|o| o.frames().map(move |f| f[k]));
+        if let Some(first) = values.next() {
+            if values.all(|v| v == first) {
+                let name = names.get(k).cloned().unwrap_or_else(|| format!("#{k}"));
+                constant.push(format!("{name} (always {first})"));
+            }
+        }
+    }
+    if !constant.is_empty() {
+        notes.push(format!(
+            "{} feature{} constant over all {} training demonstrations: {}; a dead sensor? \
+             mask it in the session (or record it again) so that recognition does not depend on it",
+            constant.len(),
+            if constant.len() == 1 { " is" } else { "s are" },
+            train.len(),
+            constant.join(", ")
+        ));
+    }
+    // Models of the grammar that no transcription names.
+    let inv = &session.inventory;
+    let used: std::collections::BTreeSet<String> =
+        train.iter().flat_map(|d| spec.prep.apply(&d.transcription, inv)).collect();
+    let classes: Vec<&str> = inv.classes.iter().map(|c| c.name.as_str()).collect();
+    if let Ok(g) = Grammar::parse(&spec.grammar, &classes) {
+        let unseen: Vec<String> = g.main.models().into_iter().filter(|m| !used.contains(m)).collect();
+        if !unseen.is_empty() {
+            notes.push(format!(
+                "no training demonstration of {}: {} keep{} the flat-start parameters and will be \
+                 recognised by chance; record demonstrations of {} or remove {} from the grammar",
+                unseen.join(", "),
+                if unseen.len() == 1 { "it" } else { "they" },
+                if unseen.len() == 1 { "s" } else { "" },
+                if unseen.len() == 1 { "it" } else { "them" },
+                if unseen.len() == 1 { "it" } else { "them" },
+            ));
+        }
+    }
+    // Demonstrations too short for their transcription (shortest path: one
+    // frame per emitting state of a left-to-right model without skips).
+    let probe = ModelSet::uniform(inv, &spec.topologies, &crate::model::Gaussian::new(vec![0.0], vec![1.0]));
+    let short: Vec<String> = train
+        .iter()
+        .filter_map(|d| {
+            let need: usize = spec
+                .prep
+                .apply(&d.transcription, inv)
+                .iter()
+                .filter_map(|l| probe.index_of(l).map(|i| probe.models[i].min_duration()))
+                .fold(0usize, usize::saturating_add);
+            (d.frame_count() < need).then(|| format!("{} ({} frames, needs {need})", d.id, d.frame_count()))
+        })
+        .collect();
+    if !short.is_empty() {
+        notes.push(format!(
+            "{} demonstration{} shorter than {} transcription's minimum duration and will be skipped: {}; \
+             use fewer emitting states (--states) or check the recordings",
+            short.len(),
+            if short.len() == 1 { " is" } else { "s are" },
+            if short.len() == 1 { "its" } else { "their" },
+            short.iter().take(10).cloned().collect::<Vec<_>>().join(", ")
+        ));
+    }
+    notes
 }
 
 /// The decoding network of a model set's grammar.

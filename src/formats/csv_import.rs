@@ -60,7 +60,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::data::{ChannelKind, DeviceProfile, RawFrames};
+use crate::data::{interpolate_non_finite, ChannelKind, DeviceProfile, RawFrames, RepairError};
 
 use super::contact::ContactParams;
 
@@ -451,9 +451,49 @@ fn csv_error(file: &str, e: csv::Error) -> CsvImportError {
     }
 }
 
+/// What to do with NaN and infinite cells of channel columns (time cells
+/// must always be finite).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum NonFinite {
+    /// Refuse the file, naming the line and column (the default).
+    #[default]
+    Refuse,
+    /// Replace each run of them by linear interpolation between the finite
+    /// values around it in the same channel ([`interpolate_non_finite`]); the
+    /// runs are returned so that the caller warns about them.
+    Interpolate,
+}
+
+/// One run of non-finite cells that [`NonFinite::Interpolate`] replaced.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct InterpolatedRun {
+    /// The column, as errors name it.
+    pub column: String,
+    /// The profile channel it feeds.
+    pub channel: String,
+    /// The first and last frame of the run (0-based, inclusive).
+    pub frames: (usize, usize),
+    /// The CSV lines of those frames (from 1).
+    pub lines: (u64, u64),
+}
+
 /// Reads a CSV recording from a reader; `file` names it in errors. The
 /// mapping is checked against `profile` first ([`CsvMapping::check`]).
+/// NaN and infinite cells are refused ([`read_csv_with`] can interpolate them).
 pub fn read_csv<R: Read>(file: &str, reader: R, mapping: &CsvMapping, profile: &DeviceProfile) -> Result<Recording> {
+    read_csv_with(file, reader, mapping, profile, NonFinite::Refuse).map(|(r, _)| r)
+}
+
+/// [`read_csv`] with a choice for non-finite cells; returns the recording
+/// and, with [`NonFinite::Interpolate`], the runs that were replaced.
+pub fn read_csv_with<R: Read>(
+    file: &str,
+    reader: R,
+    mapping: &CsvMapping,
+    profile: &DeviceProfile,
+    non_finite: NonFinite,
+) -> Result<(Recording, Vec<InterpolatedRun>)> {
+    let keep_non_finite = non_finite == NonFinite::Interpolate;
     mapping.check(profile)?;
     let mut builder = csv::ReaderBuilder::new();
     builder
@@ -492,6 +532,8 @@ pub fn read_csv<R: Read>(file: &str, reader: R, mapping: &CsvMapping, profile: &
     let mut timestamps: Vec<f64> = Vec::new();
     let mut data: Vec<f64> = Vec::new();
     let mut t0: Option<f64> = None;
+    // The CSV line of each frame, kept only to place interpolation warnings.
+    let mut lines: Vec<u64> = Vec::new();
     let mut record = csv::StringRecord::new();
     loop {
         match rdr.read_record(&mut record) {
@@ -504,21 +546,21 @@ pub fn read_csv<R: Read>(file: &str, reader: R, mapping: &CsvMapping, profile: &
         if record.iter().all(str::is_empty) {
             continue;
         }
-        let cell = |index: usize, label: &str| -> Result<f64> {
+        let cell = |index: usize, label: &str, allow_non_finite: bool| -> Result<f64> {
             let text = record.get(index).ok_or_else(|| CsvImportError::Cell {
                 file: file.to_string(),
                 line,
                 column: label.to_string(),
                 reason: format!("missing: the row has {} fields", record.len()),
             })?;
-            parse_cell(text).map_err(|reason| CsvImportError::Cell {
+            parse_cell(text, allow_non_finite).map_err(|reason| CsvImportError::Cell {
                 file: file.to_string(),
                 line,
                 column: label.to_string(),
                 reason,
             })
         };
-        let t = cell(time_index, &time_label)?;
+        let t = cell(time_index, &time_label, false)?;
         let base = *t0.get_or_insert(t);
         let rel = (t - base) / time_div;
         if !rel.is_finite() {
@@ -545,8 +587,13 @@ pub fn read_csv<R: Read>(file: &str, reader: R, mapping: &CsvMapping, profile: &
         let start = data.len();
         data.extend_from_slice(&rest);
         for c in &cols {
-            let v = cell(c.index, &c.label)?;
+            let v = cell(c.index, &c.label, keep_non_finite)?;
             let raw = c.scale * v + c.offset;
+            if !raw.is_finite() && keep_non_finite {
+                // Interpolated below, once the whole channel is known.
+                data[start + c.channel] = f64::NAN;
+                continue;
+            }
             if !raw.is_finite() {
                 return Err(CsvImportError::Cell {
                     file: file.to_string(),
@@ -558,35 +605,76 @@ pub fn read_csv<R: Read>(file: &str, reader: R, mapping: &CsvMapping, profile: &
             data[start + c.channel] = raw;
         }
         timestamps.push(rel);
+        if keep_non_finite {
+            lines.push(line);
+        }
     }
     if timestamps.is_empty() {
         return Err(CsvImportError::Row { file: file.to_string(), line: 0, reason: "no data rows".into() });
     }
-    let raw = RawFrames::new(n, data).ok_or_else(|| CsvImportError::Row {
+    let mut raw = RawFrames::new(n, data).ok_or_else(|| CsvImportError::Row {
         file: file.to_string(),
         line: 0,
         reason: "the frames do not fit the profile's channel count".into(),
     })?;
-    Ok(Recording { timestamps, raw })
+    let mut repaired = Vec::new();
+    if keep_non_finite {
+        let label_of = |channel: usize| {
+            cols.iter()
+                .find(|c| c.channel == channel)
+                .map_or_else(|| format!("channel #{channel}"), |c| c.label.clone())
+        };
+        let runs = interpolate_non_finite(&mut raw).map_err(|RepairError::NoFiniteValue { channel }| {
+            CsvImportError::Cell {
+                file: file.to_string(),
+                line: 0,
+                column: label_of(channel),
+                reason: "no finite value in the whole column: nothing to interpolate from".into(),
+            }
+        })?;
+        for r in runs {
+            let line_of = |f: usize| lines.get(f).copied().unwrap_or(0);
+            repaired.push(InterpolatedRun {
+                column: label_of(r.channel),
+                channel: profile.channels.get(r.channel).map_or_else(String::new, |c| c.name.clone()),
+                frames: (r.first, r.last),
+                lines: (line_of(r.first), line_of(r.last)),
+            });
+        }
+    }
+    Ok((Recording { timestamps, raw }, repaired))
 }
 
-/// A cell as a finite number.
-fn parse_cell(text: &str) -> std::result::Result<f64, String> {
+/// A cell as a number: finite unless `allow_non_finite`.
+fn parse_cell(text: &str, allow_non_finite: bool) -> std::result::Result<f64, String> {
     if text.is_empty() {
         return Err("empty cell".into());
     }
     match text.parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(v),
-        Ok(v) => Err(format!("{text:?} is {v}: NaN and infinite values are refused")),
+        Ok(v) if v.is_finite() || allow_non_finite => Ok(v),
+        Ok(v) => Err(format!(
+            "{text:?} is {v}: NaN and infinite values are refused (`import csv --interpolate-non-finite` \
+             replaces them by interpolation)"
+        )),
         Err(_) => Err(format!("{text:?} is not a number")),
     }
 }
 
 /// Reads a CSV recording from a file.
 pub fn read_csv_file(path: &Path, mapping: &CsvMapping, profile: &DeviceProfile) -> Result<Recording> {
+    read_csv_file_with(path, mapping, profile, NonFinite::Refuse).map(|(r, _)| r)
+}
+
+/// Reads a CSV recording from a file with a choice for non-finite cells.
+pub fn read_csv_file_with(
+    path: &Path,
+    mapping: &CsvMapping,
+    profile: &DeviceProfile,
+    non_finite: NonFinite,
+) -> Result<(Recording, Vec<InterpolatedRun>)> {
     let name = path.display().to_string();
     let f = std::fs::File::open(path).map_err(|e| CsvImportError::Io { file: name.clone(), source: e })?;
-    read_csv(&name, std::io::BufReader::new(f), mapping, profile)
+    read_csv_with(&name, std::io::BufReader::new(f), mapping, profile, non_finite)
 }
 
 /// Reads a CSV recording held in memory; `name` names it in errors.
@@ -678,6 +766,39 @@ mod tests {
         assert_eq!(r.raw.get(0, tip), Some(0.0));
         assert_eq!(r.raw.get(1, tip), Some(4000.0));
         assert_eq!(r.raw.get(0, mm), Some(p.channels[mm].nominal_zero));
+    }
+
+    #[test]
+    fn non_finite_cells_are_refused_by_default_and_interpolated_on_request() {
+        let m = mapping(BASIC);
+        let p = profile();
+        let text = "t,p,a\n100,4095,10\n110,4095,nan\n120,4095,inf\n130,NaN,40\n";
+        let e = read_csv_str("x.csv", text, &m, &p).unwrap_err().to_string();
+        assert!(e.starts_with("x.csv:3: column a: \"nan\" is NaN"), "{e}");
+        assert!(e.contains("--interpolate-non-finite"), "{e}");
+        let (r, runs) = read_csv_with("x.csv", text.as_bytes(), &m, &p, NonFinite::Interpolate).unwrap();
+        let im = p.index_of("index_mpj").unwrap();
+        let tip = p.index_of("tac_index_tip").unwrap();
+        assert_eq!((0..4).map(|t| r.raw.get(t, im).unwrap()).collect::<Vec<_>>(), vec![10.0, 20.0, 30.0, 40.0]);
+        // The pad's last cell copies the previous (transformed) value.
+        assert_eq!(r.raw.get(3, tip), Some(0.0));
+        assert!(r.raw.data.iter().all(|v| v.is_finite()));
+        assert_eq!(
+            runs,
+            vec![
+                InterpolatedRun { column: "a".into(), channel: "index_mpj".into(), frames: (1, 2), lines: (3, 4) },
+                InterpolatedRun { column: "p".into(), channel: "tac_index_tip".into(), frames: (3, 3), lines: (5, 5) },
+            ]
+        );
+        // A column with nothing finite cannot be repaired; a NaN time never can.
+        let e = read_csv_with("x.csv", "t,p,a\n100,1,nan\n110,2,nan\n".as_bytes(), &m, &p, NonFinite::Interpolate)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("column a: no finite value"), "{e}");
+        let e = read_csv_with("x.csv", "t,p,a\nnan,1,1\n".as_bytes(), &m, &p, NonFinite::Interpolate)
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("x.csv:2: column t:"), "{e}");
     }
 
     #[test]

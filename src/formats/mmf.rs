@@ -198,6 +198,16 @@ impl Macro {
             Macro::Trans(_) => 't',
         }
     }
+
+    /// How many numbers a copy of the macro holds.
+    fn numbers(&self) -> usize {
+        match self {
+            Macro::Mean(v) | Macro::Var(v) => v.len(),
+            Macro::Pdf(g) => 2 * g.dim(),
+            Macro::State(m) => m.components.iter().map(|g| 2 * g.dim() + 1).sum(),
+            Macro::Trans(t) => t.size() * t.size(),
+        }
+    }
 }
 
 /// A recursive-descent parser over the tokens of one file.
@@ -210,7 +220,16 @@ struct Parser<'a> {
     options: GlobalOptions,
     var_floor: Option<Vec<f64>>,
     models: Vec<Hmm>,
+    /// Numbers macro uses may still copy. Every use copies its macro (models
+    /// do not share parameters), so a big macro used on every line would
+    /// grow quadratically with the file; the budget keeps memory linear.
+    copy_budget: usize,
 }
+
+/// Macro uses may copy this many numbers per token of the file...
+const COPY_NUMBERS_PER_TOKEN: usize = 16;
+/// ...plus this many (a quarter million: far more than a glove model set holds).
+const COPY_NUMBERS_SLACK: usize = 1 << 18;
 
 impl<'a> Parser<'a> {
     fn peek(&self) -> Option<&Tok> {
@@ -330,10 +349,20 @@ impl<'a> Parser<'a> {
     /// A defined macro of type `kind`, by name.
     fn lookup(&mut self, kind: char) -> Result<Macro> {
         let name = self.name()?;
-        match self.macros.get(&(kind, name.clone())) {
-            Some(m) => Ok(m.clone()),
-            None => Err(self.err_prev(format!("macro ~{kind} \"{name}\" used before it is defined"))),
+        let Some(m) = self.macros.get(&(kind, name.clone())) else {
+            return Err(self.err_prev(format!("macro ~{kind} \"{name}\" used before it is defined")));
+        };
+        let size = m.numbers();
+        if size > self.copy_budget {
+            return Err(self.err_prev(format!(
+                "macro ~{kind} \"{name}\" is used so often that the models would hold more than {} copied \
+                 numbers; grasplab copies shared macros into every model",
+                COPY_NUMBERS_PER_TOKEN * self.toks.len() + COPY_NUMBERS_SLACK
+            )));
         }
+        let m = m.clone();
+        self.copy_budget -= size;
+        Ok(m)
     }
 
     /// Global options, in `~o` or at the start of a model. Returns how many.
@@ -679,7 +708,9 @@ pub fn read_mmf_str(name: &str, text: &str, inventory: &ClassInventory) -> Resul
         options: GlobalOptions::default(),
         var_floor: None,
         models: Vec::new(),
+        copy_budget: 0,
     };
+    p.copy_budget = COPY_NUMBERS_PER_TOKEN.saturating_mul(p.toks.len()).saturating_add(COPY_NUMBERS_SLACK);
     let stem = Path::new(name).file_stem().map_or(name.to_string(), |s| s.to_string_lossy().into_owned());
     p.file(&stem)?;
     let dim = p.models.first().map(Hmm::dim);

@@ -105,7 +105,28 @@ pub enum GrammarError {
         /// The name.
         name: String,
     },
+    /// The grammar is nested too deeply or expands to too many models (see
+    /// [`MAX_NESTING`] and [`MAX_EXPANDED_NODES`]): refused before it can
+    /// exhaust the stack or memory.
+    #[error("{pos}: {msg}")]
+    TooLarge {
+        /// Where the limit was reached.
+        pos: Pos,
+        /// Which limit.
+        msg: String,
+    },
 }
+
+/// The deepest nesting of brackets (and of definitions inside definitions) a
+/// grammar may have. Task grammars nest a handful of levels; the limit keeps
+/// the recursive parser and expansion far from the end of the stack.
+pub const MAX_NESTING: usize = 256;
+
+/// The most expression nodes a grammar may expand to once every definition
+/// is substituted. The thesis grammar has about 60; definitions that use each
+/// other twice over double at every level (`A1 = A0 A0`, `A2 = A1 A1`...), so
+/// without a bound forty lines could ask for 2^40 nodes.
+pub const MAX_EXPANDED_NODES: usize = 50_000;
 
 /// A grammar expression with definitions expanded.
 #[derive(Debug, Clone, PartialEq)]
@@ -233,7 +254,7 @@ impl Grammar {
     /// Parses grammar text; every name must be a definition or one of `models`.
     pub fn parse(text: &str, models: &[&str]) -> Result<Self, GrammarError> {
         let toks = lex(text)?;
-        let stmts = Parser { toks: &toks, i: 0 }.statements()?;
+        let stmts = Parser { toks: &toks, i: 0, depth: 0 }.statements()?;
         let model_set: BTreeSet<&str> = models.iter().copied().collect();
         let mut defs: BTreeMap<String, (Raw, Pos)> = BTreeMap::new();
         let mut main: Option<(Raw, Pos)> = None;
@@ -264,7 +285,8 @@ impl Grammar {
             msg: "no main expression (only definitions)".into(),
         })?;
         let mut stack = Vec::new();
-        let main = expand(&raw, &defs, &model_set, &mut stack)?;
+        let mut budget = MAX_EXPANDED_NODES;
+        let main = expand(&raw, &defs, &model_set, &mut stack, &mut budget)?;
         Ok(Self { main, source: text.to_string() })
     }
 
@@ -281,20 +303,54 @@ impl Grammar {
     }
 }
 
+/// The position of the first name in a raw expression (for limit errors).
+fn first_pos(raw: &Raw) -> Pos {
+    let mut r = raw;
+    loop {
+        match r {
+            Raw::Name(_, p) => return *p,
+            Raw::Seq(v) | Raw::Alt(v) => match v.first() {
+                Some(x) => r = x,
+                None => return Pos::default(),
+            },
+            Raw::Opt(e) | Raw::Star(e) | Raw::Plus(e) => r = e,
+        }
+    }
+}
+
 fn expand(
     raw: &Raw,
     defs: &BTreeMap<String, (Raw, Pos)>,
     models: &BTreeSet<&str>,
     stack: &mut Vec<String>,
+    budget: &mut usize,
 ) -> Result<Expr, GrammarError> {
+    // Every node counts against the budget, so expansion stops as soon as the
+    // grammar is too large, not after building it.
+    if *budget == 0 {
+        return Err(GrammarError::TooLarge {
+            pos: first_pos(raw),
+            msg: format!(
+                "the grammar expands to more than {MAX_EXPANDED_NODES} elements once its definitions are \
+                 substituted; simplify it or use fewer nested definitions"
+            ),
+        });
+    }
+    *budget -= 1;
     Ok(match raw {
         Raw::Name(n, pos) => {
             if let Some((body, _)) = defs.get(n) {
                 if stack.contains(n) {
                     return Err(GrammarError::Recursive { pos: *pos, name: n.clone() });
                 }
+                if stack.len() >= MAX_NESTING {
+                    return Err(GrammarError::TooLarge {
+                        pos: *pos,
+                        msg: format!("definitions are nested more than {MAX_NESTING} deep"),
+                    });
+                }
                 stack.push(n.clone());
-                let e = expand(body, defs, models, stack)?;
+                let e = expand(body, defs, models, stack, budget)?;
                 stack.pop();
                 e
             } else if models.contains(n.as_str()) {
@@ -304,7 +360,7 @@ fn expand(
             }
         }
         Raw::Seq(v) => {
-            let mut items = v.iter().map(|r| expand(r, defs, models, stack)).collect::<Result<Vec<_>, _>>()?;
+            let mut items = v.iter().map(|r| expand(r, defs, models, stack, budget)).collect::<Result<Vec<_>, _>>()?;
             if items.len() == 1 {
                 items.remove(0)
             } else {
@@ -312,16 +368,16 @@ fn expand(
             }
         }
         Raw::Alt(v) => {
-            let mut items = v.iter().map(|r| expand(r, defs, models, stack)).collect::<Result<Vec<_>, _>>()?;
+            let mut items = v.iter().map(|r| expand(r, defs, models, stack, budget)).collect::<Result<Vec<_>, _>>()?;
             if items.len() == 1 {
                 items.remove(0)
             } else {
                 Expr::Alt(items)
             }
         }
-        Raw::Opt(e) => Expr::Opt(Box::new(expand(e, defs, models, stack)?)),
-        Raw::Star(e) => Expr::Star(Box::new(expand(e, defs, models, stack)?)),
-        Raw::Plus(e) => Expr::Plus(Box::new(expand(e, defs, models, stack)?)),
+        Raw::Opt(e) => Expr::Opt(Box::new(expand(e, defs, models, stack, budget)?)),
+        Raw::Star(e) => Expr::Star(Box::new(expand(e, defs, models, stack, budget)?)),
+        Raw::Plus(e) => Expr::Plus(Box::new(expand(e, defs, models, stack, budget)?)),
     })
 }
 
@@ -473,6 +529,8 @@ enum Stmt {
 struct Parser<'a> {
     toks: &'a [(Tok, Pos)],
     i: usize,
+    /// Brackets open around the current token.
+    depth: usize,
 }
 
 impl Parser<'_> {
@@ -548,13 +606,22 @@ impl Parser<'_> {
         let mut e = self.atom()?;
         loop {
             match self.peek().0 {
+                // Repeated operators collapse (`x**` and `x+*` are `x*`,
+                // `x++` is `x+`): the same language, and no chain of boxes as
+                // long as the input for a hostile run of operators.
                 Tok::Star => {
                     self.i += 1;
-                    e = Raw::Star(Box::new(e));
+                    e = match e {
+                        Raw::Star(x) | Raw::Plus(x) => Raw::Star(x),
+                        other => Raw::Star(Box::new(other)),
+                    };
                 }
                 Tok::Plus => {
                     self.i += 1;
-                    e = Raw::Plus(Box::new(e));
+                    e = match e {
+                        s @ (Raw::Star(_) | Raw::Plus(_)) => s,
+                        other => Raw::Plus(Box::new(other)),
+                    };
                 }
                 _ => return Ok(e),
             }
@@ -572,8 +639,17 @@ impl Parser<'_> {
             Tok::LParen | Tok::LBrack => {
                 let close = if matches!(tok, Tok::LParen) { Tok::RParen } else { Tok::RBrack };
                 let opt = matches!(tok, Tok::LBrack);
+                if self.depth >= MAX_NESTING {
+                    return Err(GrammarError::TooLarge {
+                        pos,
+                        msg: format!("brackets are nested more than {MAX_NESTING} deep"),
+                    });
+                }
                 self.i += 1;
-                let inner = self.alt()?;
+                self.depth += 1;
+                let inner = self.alt();
+                self.depth -= 1;
+                let inner = inner?;
                 let (t2, p2) = self.peek();
                 if *t2 != close {
                     return Err(GrammarError::Expected { pos: p2, expected: close.describe(), found: t2.describe() });
@@ -657,6 +733,43 @@ mod tests {
             assert!(e.contains(want), "{text:?}: {e}");
             assert!(e.contains("line "), "{text:?}: {e}");
         }
+    }
+
+    #[test]
+    fn hostile_grammars_are_refused_before_they_exhaust_the_stack_or_memory() {
+        let m = models();
+        let deep = format!("{}PoS{}", "(".repeat(10_000), ")".repeat(10_000));
+        match Grammar::parse(&deep, &m) {
+            Err(GrammarError::TooLarge { pos, msg }) => {
+                assert_eq!(pos, Pos { line: 1, col: MAX_NESTING + 1 });
+                assert!(msg.contains("nested"), "{msg}");
+            }
+            other => panic!("deep brackets: {other:?}"),
+        }
+        let mut doubling = String::from("A0 = PoS RLS\n");
+        for i in 1..=40 {
+            doubling.push_str(&format!("A{i} = A{} A{}\n", i - 1, i - 1));
+        }
+        doubling.push_str("A40\n");
+        let e = Grammar::parse(&doubling, &m).unwrap_err();
+        assert!(matches!(e, GrammarError::TooLarge { .. }), "{e}");
+        assert!(e.to_string().contains("expands to more than"), "{e}");
+        let mut chain = String::from("A0 = PoS\n");
+        for i in 1..=1000 {
+            chain.push_str(&format!("A{i} = A{}\n", i - 1));
+        }
+        chain.push_str("A1000 RLS\n");
+        assert!(matches!(Grammar::parse(&chain, &m), Err(GrammarError::TooLarge { .. })));
+    }
+
+    #[test]
+    fn repeated_postfix_operators_collapse_to_the_same_language() {
+        let m = models();
+        let g = Grammar::parse(&format!("(PoS RLS){} Tip+++", "*+".repeat(50_000)), &m).unwrap();
+        assert_eq!(g.main, Grammar::parse("(PoS RLS)* Tip+", &m).unwrap().main);
+        assert!(g.main.accepts(&["Tip"]));
+        assert!(g.main.accepts(&["PoS", "RLS", "PoS", "RLS", "Tip", "Tip"]));
+        assert!(!g.main.accepts(&["PoS", "RLS"]));
     }
 
     #[test]
