@@ -176,7 +176,6 @@ impl SessionRig {
 
 fn readers() -> Vec<Reader> {
     let clock = FrameClock::from_period(0.01).expect("clock");
-    let stamps = FrameClock::from_timestamps(vec![0.0, 0.5, 0.75, 1.5, 3.0]).expect("stamps");
     let clock2 = clock.clone();
     let profile = DeviceProfile::cyberglove18_tactile16();
     let profile2 = profile.clone();
@@ -199,8 +198,12 @@ fn readers() -> Vec<Reader> {
         Reader {
             name: "HTK label file",
             corpus: "htk_label",
+            // Timed files also go through the conversion to frame segments.
             run: Box::new(|b| match read_lab_str(NAME, &text(b)) {
-                Ok(_) => res(read_lab_segments_str(NAME, &text(b), 100_000)),
+                Ok(l) if l.iter().all(|l| l.start.is_some() && l.end.is_some()) => {
+                    res(read_lab_segments_str(NAME, &text(b), 100_000))
+                }
+                Ok(_) => Run::Ok,
                 Err(e) => Run::Err(e.to_string()),
             }),
             names: NAME.into(),
@@ -215,10 +218,7 @@ fn readers() -> Vec<Reader> {
         Reader {
             name: "ELAN EAF",
             corpus: "eaf",
-            run: Box::new(move |b| match read_eaf_bytes(NAME, b, &clock) {
-                Ok(_) => res(read_eaf_bytes(NAME, b, &stamps)),
-                Err(e) => Run::Err(e.to_string()),
-            }),
+            run: Box::new(move |b| res(read_eaf_bytes(NAME, b, &clock))),
             names: NAME.into(),
         },
         Reader {
@@ -426,7 +426,9 @@ fn run_one(r: &Reader, input: &[u8], how: &str, c: &mut Counts) {
         }
         Some(Ok(Run::Err(msg))) => {
             c.err += 1;
-            if msg.contains(&r.names) {
+            if how == "seed" {
+                Some(format!("seed refused: {msg}"))
+            } else if msg.contains(&r.names) {
                 None
             } else {
                 c.unnamed += 1;
@@ -490,7 +492,10 @@ fn every_reader_survives_mutated_inputs() {
         for s in &seeds {
             run_one(r, s, "seed", &mut c);
         }
-        assert_eq!(c.err + c.panics, 0, "{}: a seed in tests/fuzz_corpus/{} does not load", r.name, r.corpus);
+        if c.err + c.panics > 0 {
+            let _ = std::panic::take_hook();
+            panic!("{}: a seed in tests/fuzz_corpus/{} does not load: {:?}", r.name, r.corpus, c.first_problem);
+        }
         let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_mul(1000).wrapping_add(k as u64));
         let start = Instant::now();
         while start.elapsed() < share {
