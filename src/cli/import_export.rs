@@ -19,7 +19,7 @@ use crate::data::session::SESSION_FILE;
 use crate::data::{Demonstration, DeviceProfile, FeatureSet, Session, UserRecord};
 use crate::experiment::pipeline::{features_of, TrainSpec, TrainedModels};
 use crate::formats::contact::{reference_from_contacts, ContactParams};
-use crate::formats::csv_import::{median_period, read_csv_file, resample, CsvMapping};
+use crate::formats::csv_import::{median_period, read_csv_file_with, resample, CsvMapping, InterpolatedRun, NonFinite};
 use crate::formats::eaf::{read_eaf_file, write_eaf_file};
 use crate::formats::htk_label::{
     read_lab_segments_file, segments_to_labels, transcription_to_labels, write_lab_file, write_mlf_file, Mlf, MlfEntry,
@@ -128,6 +128,12 @@ pub struct ImportCsvArgs {
     /// Which split the new demonstrations join.
     #[arg(long, value_enum, default_value = "none")]
     pub split: SplitJoin,
+    /// Replace NaN and infinite cells by linear interpolation between the
+    /// finite values around them in the same column, with a warning naming
+    /// how many and where. Without it such a file is refused with its line and
+    /// column. Time cells must always be finite.
+    #[arg(long)]
+    pub interpolate_non_finite: bool,
     /// The CSV files.
     #[arg(required = true, value_name = "FILES")]
     pub files: Vec<PathBuf>,
@@ -347,6 +353,8 @@ pub struct CsvImportOptions {
     pub contacts: Option<ContactParams>,
     /// Which split the new demonstrations join.
     pub split: SplitJoin,
+    /// Interpolate non-finite cells (with a warning) instead of refusing the file.
+    pub interpolate_non_finite: bool,
 }
 
 /// CSV recordings read and checked, ready to join a session: the session is
@@ -425,7 +433,11 @@ pub fn prepare_csv_import(
     };
     for f in files {
         let name = show(f);
-        let mut rec = read_csv_file(f, mapping, &session.profile)?;
+        let policy = if opts.interpolate_non_finite { NonFinite::Interpolate } else { NonFinite::Refuse };
+        let (mut rec, repaired) = read_csv_file_with(f, mapping, &session.profile, policy)?;
+        if !repaired.is_empty() {
+            out.warnings.push(interpolation_warning(&name, &repaired));
+        }
         if let Some(hz) = opts.resample {
             rec = resample(&rec, hz, &name)?;
         }
@@ -487,6 +499,37 @@ pub fn prepare_csv_import(
     Ok(out)
 }
 
+/// The warning for interpolated cells: how many, and where (the first few runs).
+pub fn interpolation_warning(file: &str, runs: &[InterpolatedRun]) -> String {
+    const SHOWN: usize = 5;
+    let values: usize = runs.iter().map(|r| r.frames.1 - r.frames.0 + 1).sum();
+    let places: Vec<String> = runs
+        .iter()
+        .take(SHOWN)
+        .map(|r| {
+            let lines = if r.lines.0 == r.lines.1 {
+                format!("line {}", r.lines.0)
+            } else {
+                format!("lines {}-{}", r.lines.0, r.lines.1)
+            };
+            let frames = if r.frames.0 == r.frames.1 {
+                format!("frame {}", r.frames.0)
+            } else {
+                format!("frames {}-{}", r.frames.0, r.frames.1)
+            };
+            format!("column {} ({}) {lines} ({frames})", r.column, r.channel)
+        })
+        .collect();
+    let more = if runs.len() > SHOWN { format!(" and {} more runs", runs.len() - SHOWN) } else { String::new() };
+    format!(
+        "{file}: interpolated {values} non-finite value{} in {} run{}: {}{more}",
+        if values == 1 { "" } else { "s" },
+        runs.len(),
+        if runs.len() == 1 { "" } else { "s" },
+        places.join("; ")
+    )
+}
+
 /// Runs `import csv`.
 pub fn import_csv(a: &ImportCsvArgs) -> Result<()> {
     let mapping = CsvMapping::load(&a.mapping)?;
@@ -522,6 +565,7 @@ pub fn import_csv(a: &ImportCsvArgs) -> Result<()> {
         resample: a.resample,
         contacts: a.contacts.then_some(params),
         split: a.split,
+        interpolate_non_finite: a.interpolate_non_finite,
     };
     let import = prepare_csv_import(&session, &mapping, &a.files, &opts)?;
     for w in &import.warnings {

@@ -72,6 +72,8 @@ pub struct ImportDialog {
     pub labels: String,
     /// Whether to make reference labels from the tactile contacts.
     pub contacts: bool,
+    /// Interpolate non-finite cells (with a warning) instead of refusing the file.
+    pub interpolate: bool,
     /// The contact detector's settings (from the mapping when it has them).
     pub contact_params: ContactParams,
     /// Which split the demonstrations join.
@@ -92,6 +94,7 @@ impl Default for ImportDialog {
             user: String::new(),
             labels: String::new(),
             contacts: false,
+            interpolate: false,
             contact_params: ContactParams::default(),
             split: SplitJoin::None,
             preview: None,
@@ -151,6 +154,7 @@ impl ImportDialog {
             resample: None,
             contacts: self.contacts.then(|| self.contact_params.clone()),
             split: self.split,
+            interpolate_non_finite: self.interpolate,
         }
     }
 
@@ -271,6 +275,7 @@ impl ImportDialog {
             ui.end_row();
         });
         ui.checkbox(&mut self.contacts, "Reference labels from the tactile contacts");
+        ui.checkbox(&mut self.interpolate, "Interpolate missing (non-finite) values, with a warning");
         if self.contacts {
             ui.horizontal(|ui| {
                 let p = &mut self.contact_params;
