@@ -34,6 +34,16 @@ pub struct BenchArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Another benchmark instead of the engine's.
+    #[command(subcommand)]
+    pub case: Option<BenchCase>,
+}
+
+/// The benchmarks besides the engine's.
+#[derive(Debug, Clone, clap::Subcommand)]
+pub enum BenchCase {
+    /// The desktop app on a one-hour demonstration: open time, UI work per frame.
+    App(super::bench_app::BenchAppArgs),
 }
 
 /// The figures a run prints.
@@ -77,6 +87,9 @@ fn thesis_topology() -> TopologyConfig {
 
 /// Runs the benchmark and prints it.
 pub fn run(args: &BenchArgs, mem: &dyn MemoryProbe) -> Result<()> {
+    if let Some(BenchCase::App(a)) = &args.case {
+        return super::bench_app::run(a);
+    }
     let report = measure(args, mem)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);

@@ -1,6 +1,7 @@
 //! The `grasplab` command line (clap): one module per subcommand.
 
 pub mod bench;
+pub mod bench_app;
 pub mod experiment_cmd;
 pub mod htk;
 pub mod import_export;

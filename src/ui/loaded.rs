@@ -102,6 +102,23 @@ impl LoadedSession {
         pose
     }
 
+    /// The calibrated values of profile channel `channel` over the whole
+    /// demonstration, one per frame (NaN where a reading is missing or not
+    /// finite), for the channel plots.
+    pub fn channel_values(&self, demo: &Demonstration, channel: usize) -> Vec<f32> {
+        let profile = &self.session.profile;
+        let cal = self.calibration(&demo.user);
+        (0..demo.raw.len())
+            .map(|f| {
+                demo.raw
+                    .get(f, channel)
+                    .and_then(|r| cal.value(profile, channel, r))
+                    .filter(|v| v.is_finite())
+                    .map_or(f32::NAN, |v| v as f32)
+            })
+            .collect()
+    }
+
     /// The calibrated pad values of one frame, in skeleton pad order.
     pub fn pads_at(&self, demo: &Demonstration, frame: usize) -> Vec<PadReading> {
         let profile = &self.session.profile;

@@ -5,9 +5,11 @@
 //! - [`browser`]: users and demonstrations, train/test tags, error counts;
 //! - [`tactile`]: the pad heatmap; [`hand_view`]: the 3D hand;
 //! - [`timeline`]: the coloured reference and hypothesis tiers, the ruler, the playhead;
+//! - [`channels`]: plots of chosen channels under the timeline, on its time axis;
 //! - [`playback`]: play/pause, speed, stepping; [`shortcuts`]: every key in one table.
 
 pub mod browser;
+pub mod channels;
 pub mod commands;
 pub mod hand_view;
 pub mod loaded;
@@ -59,6 +61,7 @@ pub struct GraspApp {
     playback: Playback,
     view: TimeView,
     hand: HandView,
+    channels: channels::ChannelPanel,
     shortcuts: Vec<Shortcut>,
     show_help: bool,
     error: Option<String>,
@@ -69,14 +72,25 @@ impl GraspApp {
     /// The app on eframe's context, opening `session_dir` if given (a session
     /// that cannot be read shows an error window; the app carries on without it).
     pub fn new(cc: &eframe::CreationContext<'_>, session_dir: Option<&Path>) -> Self {
-        cc.egui_ctx.set_visuals(egui::Visuals::dark());
+        Self::with_hand(&cc.egui_ctx, HandView::new(cc.gl.clone()), session_dir)
+    }
+
+    /// The app without eframe or a GL context (benchmarks, tests): everything
+    /// but the 3D scene, as under kittest. Drive it with [`Self::frame_ui`].
+    pub fn headless(ctx: &egui::Context, session_dir: Option<&Path>) -> Self {
+        Self::with_hand(ctx, HandView::new(None), session_dir)
+    }
+
+    fn with_hand(ctx: &egui::Context, hand: HandView, session_dir: Option<&Path>) -> Self {
+        ctx.set_visuals(egui::Visuals::dark());
         let mut app = Self {
             loaded: None,
             selected: 0,
             axis: TimeAxis::new(&[], 0.01),
             playback: Playback::default(),
             view: TimeView::fit(1.0),
-            hand: HandView::new(cc.gl.clone()),
+            hand,
+            channels: channels::ChannelPanel::default(),
             shortcuts: shortcuts::table(),
             show_help: false,
             error: None,
@@ -130,12 +144,21 @@ impl GraspApp {
 
     fn open(&mut self, dir: &Path) {
         match LoadedSession::open(dir) {
-            Ok(l) => {
-                self.loaded = Some(l);
-                self.select(0);
-            }
+            Ok(l) => self.open_loaded(l),
             Err(e) => self.error = Some(format!("{e:#}")),
         }
+    }
+
+    /// Shows a session already loaded (e.g. built in memory by a benchmark),
+    /// on its first demonstration, as opening it from disk would.
+    pub fn open_loaded(&mut self, loaded: LoadedSession) {
+        self.loaded = Some(loaded);
+        self.select(0);
+    }
+
+    /// The channel plots' panel state (which channels are shown).
+    pub fn channels_mut(&mut self) -> &mut channels::ChannelPanel {
+        &mut self.channels
     }
 
     fn select(&mut self, index: usize) {
@@ -243,6 +266,11 @@ impl GraspApp {
             });
             return;
         };
+        // Added before the timeline's panel so that it sits below it.
+        let view = self.view;
+        egui::Panel::bottom("channels").resizable(false).show(ui, |ui| {
+            self.channels.ui(ui, loaded, demo, &self.axis, view, frame, commands);
+        });
         egui::Panel::bottom("timeline").resizable(false).show(ui, |ui| {
             ui.add_space(4.0);
             ui.label(format!("{} ({}): reference  {}", demo.id, demo.user, demo.transcription.join(" ")));
@@ -284,8 +312,10 @@ impl GraspApp {
     }
 }
 
-impl eframe::App for GraspApp {
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+impl GraspApp {
+    /// One frame of the whole UI: what [`eframe::App::ui`] runs, callable
+    /// without eframe (benchmarks drive it on a bare [`egui::Context`]).
+    pub fn frame_ui(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
         // Shortcuts first, so a focused button never eats Space or the arrows.
         let mut commands = std::mem::take(&mut self.commands);
@@ -319,5 +349,11 @@ impl eframe::App for GraspApp {
         for c in commands {
             self.apply(c);
         }
+    }
+}
+
+impl eframe::App for GraspApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        self.frame_ui(ui);
     }
 }

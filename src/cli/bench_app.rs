@@ -1,0 +1,480 @@
+//! `grasplab bench app`: the desktop app on a one-hour demonstration (issue 4,
+//! item 12): how long it takes to open, and how much UI work each frame costs
+//! while scrubbing at several zoom levels.
+//!
+//! The demonstration is simulated in memory: the simulator's demonstrations of
+//! 14 grasps each, played back to back until the hour is full (360,000 frames
+//! at 100 Hz), with the simulator's ground truth as the reference and a
+//! perturbed copy of it as the hypothesis (boundaries moved, some grasps
+//! substituted, some inserted), so the timeline has thousands of segments per
+//! tier and the scoring has errors to locate.
+//!
+//! The app runs headless: [`GraspApp::headless`] on a bare [`egui::Context`]
+//! with synthetic [`egui::RawInput`], no window and no GPU (so no 3D hand, as
+//! under kittest). "UI work" is [`egui::Context::run_ui`] over
+//! [`GraspApp::frame_ui`], the code eframe runs per frame, including the
+//! commands applied at its end; tessellation into triangles is timed
+//! separately and printed beside it. Painting on the GPU is not included.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context as _, Result};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use crate::data::{Demonstration, Hypothesis, RawFrames, Session, Split};
+use crate::model::Segment;
+use crate::sim::corpus::{simulate_corpus, CorpusConfig};
+use crate::sim::postures::GRASPS;
+use crate::ui::loaded::LoadedSession;
+use crate::ui::timeline::{self, TimeAxis, TimeView};
+use crate::ui::{Command, GraspApp};
+
+/// Settings of `grasplab bench app`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct BenchAppArgs {
+    /// Length of the simulated demonstration in seconds (at 100 Hz).
+    #[arg(long, default_value_t = 3600.0)]
+    pub seconds: f64,
+    /// Frames drawn per zoom level while scrubbing; medians and p95 are over them.
+    #[arg(long, default_value_t = 120)]
+    pub frames: usize,
+    /// Window width in points.
+    #[arg(long, default_value_t = 1280.0)]
+    pub width: f32,
+    /// Window height in points.
+    #[arg(long, default_value_t = 860.0)]
+    pub height: f32,
+    /// Seed of the simulated demonstration.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The zoom levels scrubbed: the whole hour, 10 min, 1 min, 10 s, 1 s.
+pub const ZOOM_SPANS: [f64; 5] = [3600.0, 600.0, 60.0, 10.0, 1.0];
+
+/// The figures of one zoom level.
+#[derive(Debug, Clone, Serialize)]
+pub struct ZoomFigures {
+    /// The visible span in seconds.
+    pub span_s: f64,
+    /// Frames measured.
+    pub frames: usize,
+    /// UI work per frame (`run_ui` over the app), milliseconds: median, 95th percentile, maximum.
+    pub ui_ms: [f64; 3],
+    /// Tessellation of that frame's shapes, milliseconds: median, 95th percentile, maximum.
+    pub tessellate_ms: [f64; 3],
+    /// Shapes the whole app emitted per frame: median and maximum.
+    pub app_shapes: [usize; 2],
+    /// Triangle vertices after tessellation: median.
+    pub vertices_median: usize,
+    /// Shapes the timeline alone emits for the same view, window-wide: maximum over the frames.
+    pub timeline_shapes_max: usize,
+    /// Points of the longest series plotted (one per pixel column at most): maximum over the frames.
+    pub plot_points_max: usize,
+    /// The pixel columns of the plots.
+    pub plot_columns: usize,
+}
+
+/// What `grasplab bench app` prints.
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchAppReport {
+    /// Frames of the demonstration.
+    pub demo_frames: usize,
+    /// Reference segments.
+    pub reference_segments: usize,
+    /// Hypothesis segments.
+    pub hypothesis_segments: usize,
+    /// Window size in points (1 pixel per point).
+    pub window: [f32; 2],
+    /// Channels plotted under the timeline.
+    pub plotted_channels: Vec<String>,
+    /// `LoadedSession::from_session` (scoring, skeleton, calibrations), milliseconds.
+    pub load_ms: f64,
+    /// Selecting the demonstration (`GraspApp::open_loaded`), milliseconds.
+    pub select_ms: f64,
+    /// The first UI frame showing it (channel envelopes built here), milliseconds.
+    pub first_frame_ms: f64,
+    /// The sum: from the session in memory to its first frame, milliseconds.
+    pub open_ms: f64,
+    /// Per zoom level.
+    pub zooms: Vec<ZoomFigures>,
+    /// Worker threads available (the machine's load is not measured: say it).
+    pub threads: usize,
+}
+
+/// Runs the benchmark and prints it.
+pub fn run(args: &BenchAppArgs) -> Result<()> {
+    let report = measure(args)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{}", render(&report));
+    }
+    Ok(())
+}
+
+/// Simulates a session holding one demonstration of `seconds` at 100 Hz (see
+/// the module documentation), reference and hypothesis included.
+pub fn long_session(seconds: f64, seed: u64) -> Result<Session> {
+    let target = (seconds.max(1.0) * 100.0).round() as usize;
+    // A demonstration of 14 grasps lasts about a minute; simulate a few more
+    // than needed so that the hour is always full.
+    let demos = target / 5_000 + 2;
+    let config = CorpusConfig {
+        users: 1,
+        demos_per_user: demos,
+        grasps_per_demo: GRASPS.len(),
+        train_per_user: demos,
+        loose_user: None,
+        careful_user: None,
+        ..CorpusConfig::thesis(seed)
+    };
+    let corpus = simulate_corpus(&config).context("simulating the long demonstration")?;
+    let period = config.frame_period;
+    let channels = corpus.profile.channel_count();
+    let mut timestamps: Vec<f64> = Vec::with_capacity(target);
+    let mut data: Vec<f64> = Vec::with_capacity(target * channels);
+    let mut truth: Vec<Segment> = Vec::new();
+    let mut user = String::new();
+    for d in &corpus.demonstrations {
+        if timestamps.len() >= target {
+            break;
+        }
+        let (offset_frames, offset_t) = (timestamps.len(), timestamps.last().map_or(0.0, |t| t + period));
+        user.clone_from(&d.user);
+        let take = d.frame_count().min(target - offset_frames);
+        timestamps.extend(d.timestamps[..take].iter().map(|t| t + offset_t));
+        data.extend_from_slice(&d.raw.data[..take * channels]);
+        for s in d.truth.iter().flatten().filter(|s| s.start < take) {
+            let mut s = s.clone();
+            s.start += offset_frames;
+            s.end = (s.end + offset_frames).min(offset_frames + take - 1);
+            // Runs of one label across a demonstration boundary join.
+            match truth.last_mut() {
+                Some(last) if last.label == s.label && last.end + 1 == s.start => last.end = s.end,
+                _ => truth.push(s),
+            }
+        }
+    }
+    anyhow::ensure!(timestamps.len() == target, "the simulator gave {} frames, not {target}", timestamps.len());
+    let raw = RawFrames::new(channels, data).context("raw frames of the long demonstration")?;
+    let transcription = truth
+        .iter()
+        .filter(|s| s.label == "RLS" || GRASPS.contains(&s.label.as_str()))
+        .map(|s| s.label.clone())
+        .collect();
+    let hypothesis = perturbed(&truth, target, seed);
+    let id = format!("hour_{:.0}s", seconds);
+    let demo = Demonstration {
+        id: id.clone(),
+        user,
+        timestamps,
+        raw,
+        profile: corpus.profile.name.clone(),
+        transcription,
+        reference: Some(truth.clone()),
+        truth: Some(truth),
+        hypothesis: Some(Hypothesis { model_set: "simulated-errors".into(), segments: hypothesis }),
+    };
+    let mut session = corpus.to_session("one-hour benchmark");
+    session.demonstrations = vec![demo];
+    session.split = Split { train: Vec::new(), test: vec![id] };
+    session.label_sets.clear();
+    Ok(session)
+}
+
+/// A recogniser's plausible output: every boundary moved by up to ±6 frames,
+/// 5 % of the grasps substituted, and a short grasp inserted into 4 % of the
+/// GARBAGE segments longer than 60 frames.
+fn perturbed(truth: &[Segment], frames: usize, seed: u64) -> Vec<Segment> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5EED_0F_E7707);
+    let mut out: Vec<Segment> = Vec::with_capacity(truth.len() + truth.len() / 20);
+    for s in truth {
+        let mut label = s.label.clone();
+        if GRASPS.contains(&label.as_str()) && rng.random_bool(0.05) {
+            label = GRASPS[rng.random_range(0..GRASPS.len())].to_string();
+        }
+        if label == "GARBAGE" && s.end - s.start > 60 && rng.random_bool(0.04) {
+            let mid = s.start + (s.end - s.start) / 2;
+            let g = GRASPS[rng.random_range(0..GRASPS.len())];
+            out.push(Segment::new("GARBAGE", s.start, mid - 11));
+            out.push(Segment::new(g, mid - 10, mid + 10));
+            out.push(Segment::new("GARBAGE", mid + 11, s.end));
+            continue;
+        }
+        out.push(Segment::new(label, s.start, s.end));
+    }
+    // Move each boundary, keeping every segment at least one frame long.
+    for k in 1..out.len() {
+        let shift: i64 = rng.random_range(-6..=6);
+        let lo = out[k - 1].start as i64 + 1;
+        let hi = out[k].end as i64;
+        let b = (out[k].start as i64 + shift).clamp(lo, hi) as usize;
+        out[k - 1].end = b - 1;
+        out[k].start = b;
+    }
+    if let Some(last) = out.last_mut() {
+        last.end = frames - 1;
+    }
+    out
+}
+
+fn percentiles(v: &[f64]) -> [f64; 3] {
+    let mut v = v.to_vec();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => [0.0; 3],
+        n => [v[n / 2], v[((n as f64 * 0.95).ceil() as usize).clamp(1, n) - 1], v[n - 1]],
+    }
+}
+
+fn ms(since: Instant) -> f64 {
+    since.elapsed().as_secs_f64() * 1e3
+}
+
+fn input(size: egui::Vec2, time: f64) -> egui::RawInput {
+    egui::RawInput {
+        screen_rect: Some(egui::Rect::from_min_size(egui::Pos2::ZERO, size)),
+        time: Some(time),
+        predicted_dt: 1.0 / 60.0,
+        ..Default::default()
+    }
+}
+
+/// The number of shapes the timeline alone emits for a demonstration's
+/// reference and hypothesis tiers in a ui `width` points wide.
+pub fn timeline_shape_count(
+    ctx: &egui::Context,
+    loaded: &LoadedSession,
+    demo: &Demonstration,
+    axis: &TimeAxis,
+    view: TimeView,
+    frame: usize,
+    width: f32,
+) -> usize {
+    let tiers = vec![
+        timeline::Tier { name: "hypothesis", segments: demo.hypothesis.as_ref().map(|h| h.segments.as_slice()) },
+        timeline::Tier { name: "reference", segments: demo.reference.as_deref() },
+    ];
+    let timeline_input =
+        timeline::TimelineInput { axis, inventory: &loaded.session.inventory, tiers, frame, view };
+    let mut commands = Vec::new();
+    let out = ctx.run_ui(input(egui::vec2(width, 200.0), 0.0), |ui| {
+        timeline::timeline_ui(ui, &timeline_input, &mut commands);
+    });
+    out.shapes.len()
+}
+
+/// Builds the hour, opens it in a headless app and scrubs it.
+pub fn measure(args: &BenchAppArgs) -> Result<BenchAppReport> {
+    let session = long_session(args.seconds, args.seed)?;
+    let size = egui::vec2(args.width.max(200.0), args.height.max(200.0));
+    let ctx = egui::Context::default();
+    let mut app = GraspApp::headless(&ctx, None);
+    let mut clock = 0.0;
+    // The app is already running when a session is opened: its first frames
+    // (font atlas, styles) are not part of opening.
+    for _ in 0..2 {
+        clock += 1.0 / 60.0;
+        let _ = ctx.run_ui(input(size, clock), |ui| app.frame_ui(ui));
+    }
+    let profile = session.profile.clone();
+    let plotted = ["index_mpj", "thumb_mpj", "tac_index_tip", "tac_thumb_tip"];
+    app.channels_mut().set_chosen(plotted.iter().filter_map(|n| profile.index_of(n)).collect());
+
+    let t = Instant::now();
+    let loaded = LoadedSession::from_session(PathBuf::from("<in memory>"), session);
+    let load_ms = ms(t);
+    let t = Instant::now();
+    app.open_loaded(loaded);
+    let select_ms = ms(t);
+    let t = Instant::now();
+    clock += 1.0 / 60.0;
+    let first = ctx.run_ui(input(size, clock), |ui| app.frame_ui(ui));
+    let first_frame_ms = ms(t);
+    let _ = ctx.tessellate(first.shapes, first.pixels_per_point);
+
+    let loaded = app.session().context("the session did not open")?;
+    let demo = loaded.session.demonstrations.first().context("no demonstration")?;
+    let axis = TimeAxis::new(&demo.timestamps, profile.frame_rate_hz.recip());
+    let duration = axis.duration();
+    let timeline_ctx = egui::Context::default();
+    let mut zooms = Vec::new();
+    let n = args.frames.max(2);
+    for &span in &ZOOM_SPANS {
+        let span = span.min(duration);
+        let (mut ui_t, mut tess_t, mut shapes, mut verts) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let (mut timeline_max, mut points_max, mut plot_columns) = (0usize, 0usize, 0usize);
+        for i in 0..n {
+            // The view pans from the start of the hour to its end while the
+            // playhead moves across it: a scrub that visits the whole hour.
+            let frac = i as f64 / (n - 1) as f64;
+            let view = TimeView { start: (duration - span) * frac, span };
+            app.apply(Command::SetView(view));
+            app.apply(Command::Seek(view.start + span * frac));
+            clock += 1.0 / 60.0;
+            let t = Instant::now();
+            let out = ctx.run_ui(input(size, clock), |ui| app.frame_ui(ui));
+            ui_t.push(ms(t));
+            shapes.push(out.shapes.len());
+            let t = Instant::now();
+            let prims = ctx.tessellate(out.shapes, out.pixels_per_point);
+            tess_t.push(ms(t));
+            verts.push(
+                prims
+                    .iter()
+                    .map(|p| match &p.primitive {
+                        egui::epaint::Primitive::Mesh(m) => m.vertices.len(),
+                        egui::epaint::Primitive::Callback(_) => 0,
+                    })
+                    .sum::<usize>(),
+            );
+            let loaded = app.session().context("the session closed")?;
+            let demo = &loaded.session.demonstrations[0];
+            let shown = timeline_shape_count(&timeline_ctx, loaded, demo, &axis, app.view(), app.frame(), size.x);
+            timeline_max = timeline_max.max(shown);
+            let (points, columns) = app.channels_mut().last_points();
+            points_max = points_max.max(points);
+            plot_columns = plot_columns.max(columns);
+        }
+        shapes.sort_unstable();
+        verts.sort_unstable();
+        zooms.push(ZoomFigures {
+            span_s: span,
+            frames: n,
+            ui_ms: percentiles(&ui_t),
+            tessellate_ms: percentiles(&tess_t),
+            app_shapes: [shapes[shapes.len() / 2], shapes[shapes.len() - 1]],
+            vertices_median: verts[verts.len() / 2],
+            timeline_shapes_max: timeline_max,
+            plot_points_max: points_max,
+            plot_columns,
+        });
+    }
+    let loaded = app.session().context("the session closed")?;
+    let demo = &loaded.session.demonstrations[0];
+    Ok(BenchAppReport {
+        demo_frames: demo.frame_count(),
+        reference_segments: demo.reference.as_ref().map_or(0, Vec::len),
+        hypothesis_segments: demo.hypothesis.as_ref().map_or(0, |h| h.segments.len()),
+        window: [size.x, size.y],
+        plotted_channels: plotted.iter().map(|s| s.to_string()).collect(),
+        load_ms,
+        select_ms,
+        first_frame_ms,
+        open_ms: load_ms + select_ms + first_frame_ms,
+        zooms,
+        threads: rayon::current_num_threads(),
+    })
+}
+
+/// The report as text.
+pub fn render(r: &BenchAppReport) -> String {
+    let mut s = format!(
+        "app: one demonstration of {} frames ({:.0} s at 100 Hz), {} reference and {} hypothesis segments\n\
+         \x20 window {}x{} px, headless (no GPU, no 3D hand); plots of {}\n\
+         open: {:.0} ms (scoring and setup {:.0} ms, select {:.1} ms, first frame {:.1} ms)\n\
+         scrubbing, {} frames per zoom level; UI = run_ui over the app, tessellation separate (ms: median / p95 / max)\n\
+         \x20 {:>8}  {:>22}  {:>22}  {:>13}  {:>9}  {:>20}  {:>16}\n",
+        r.demo_frames,
+        r.demo_frames as f64 / 100.0,
+        r.reference_segments,
+        r.hypothesis_segments,
+        r.window[0],
+        r.window[1],
+        r.plotted_channels.join(", "),
+        r.open_ms,
+        r.load_ms,
+        r.select_ms,
+        r.first_frame_ms,
+        r.zooms.first().map_or(0, |z| z.frames),
+        "span",
+        "UI ms",
+        "tessellate ms",
+        "app shapes",
+        "vertices",
+        "timeline shapes / px",
+        "plot points / px",
+    );
+    for z in &r.zooms {
+        let span = if z.span_s >= 60.0 { format!("{:.0} min", z.span_s / 60.0) } else { format!("{:.0} s", z.span_s) };
+        s += &format!(
+            "  {:>8}  {:>6.2} / {:>6.2} / {:>6.2}  {:>6.2} / {:>6.2} / {:>6.2}  {:>6} / {:>5}  {:>9}  {:>12} / {:>4}  {:>9} / {:>4}\n",
+            span,
+            z.ui_ms[0],
+            z.ui_ms[1],
+            z.ui_ms[2],
+            z.tessellate_ms[0],
+            z.tessellate_ms[1],
+            z.tessellate_ms[2],
+            z.app_shapes[0],
+            z.app_shapes[1],
+            z.vertices_median,
+            z.timeline_shapes_max,
+            r.window[0],
+            z.plot_points_max,
+            z.plot_columns,
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_hours_timeline_emits_shapes_bounded_by_its_width_at_every_zoom() {
+        let session = long_session(3600.0, 3).expect("the simulator builds the hour");
+        let loaded = LoadedSession::from_session(PathBuf::from("<test>"), session);
+        let demo = &loaded.session.demonstrations[0];
+        assert_eq!(demo.frame_count(), 360_000);
+        let hyp = demo.hypothesis.as_ref().map_or(0, |h| h.segments.len());
+        let refs = demo.reference.as_ref().map_or(0, Vec::len);
+        // Far more segments per tier than pixel columns: one shape per segment would break the bound.
+        assert!(hyp > 4_000 && refs > 4_000, "{hyp} hypothesis, {refs} reference segments");
+        let axis = TimeAxis::new(&demo.timestamps, 0.01);
+        let ctx = egui::Context::default();
+        for width in [320.0f32, 1280.0, 2560.0] {
+            let columns = width as usize;
+            for span in ZOOM_SPANS {
+                for frac in [0.0, 0.37, 1.0] {
+                    let view = TimeView { start: (axis.duration() - span) * frac, span };
+                    let frame = axis.frame_at(view.start + span / 2.0);
+                    let shapes = timeline_shape_count(&ctx, &loaded, demo, &axis, view, frame, width);
+                    // Two tiers of at most one rectangle per column, plus the labels
+                    // that fit (each wider than 14 px), the ruler and the frame bar.
+                    assert!(
+                        shapes <= 2 * columns + columns / 4 + 20,
+                        "{shapes} shapes for {columns} columns at a {span} s view"
+                    );
+                    if span == 3600.0 {
+                        assert!(shapes > columns / 2, "the hour view is dense: {shapes} shapes, {columns} columns");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_benchmark_runs_headless_and_plots_at_most_a_point_per_column() {
+        let args = BenchAppArgs { seconds: 60.0, frames: 3, width: 1000.0, height: 800.0, seed: 2, json: false };
+        let r = measure(&args).expect("the benchmark runs");
+        assert_eq!(r.demo_frames, 6_000);
+        assert_eq!(r.zooms.len(), ZOOM_SPANS.len());
+        assert!(r.hypothesis_segments > 0 && r.reference_segments > 0);
+        for z in &r.zooms {
+            assert!(z.plot_columns > 100 && z.plot_columns < 1000, "{}", z.plot_columns);
+            assert!(z.plot_points_max > 0 && z.plot_points_max <= z.plot_columns, "{z:?}");
+            assert!(z.app_shapes[0] > 0 && z.ui_ms[0] > 0.0);
+        }
+        let text = render(&r);
+        assert!(text.contains("open:") && text.contains("1 min"), "{text}");
+    }
+}
