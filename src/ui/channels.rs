@@ -10,7 +10,8 @@
 //! An hour of data plots fast because nothing is drawn per frame of data:
 //! every channel keeps an [`Envelope`], a min/max pyramid over blocks of 2^k
 //! frames built once, and each pixel column of the plot asks it for the
-//! minimum and maximum of its frames in O(log n) ([`envelope_columns`]). One
+//! minimum and maximum of its frames in O(log n) ([`column_frames`],
+//! [`envelope_columns`]). One
 //! filled band with its two edges is drawn per channel, one point per column.
 
 use egui::{Color32, Stroke};
@@ -67,14 +68,15 @@ impl Envelope {
     /// `None` when the range holds no finite sample.
     pub fn range(&self, a: usize, b: usize) -> Option<(f32, f32)> {
         let b = b.min(self.len());
+        let top = self.levels.len() - 1;
         let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
         let mut i = a;
         while i < b {
-            // The largest block that starts at i and ends inside the range.
-            let mut k = 0;
-            while k + 1 < self.levels.len() && i % (2 << k) == 0 && i + (2 << k) <= b {
-                k += 1;
-            }
+            // The largest block that starts at i (aligned: k <= trailing zeros of
+            // i) and ends inside the range (2^k <= b - i), found in O(1).
+            let aligned = if i == 0 { top } else { i.trailing_zeros() as usize };
+            let fits = (b - i).ilog2() as usize;
+            let k = aligned.min(fits).min(top);
             let (l, h) = &self.levels[k];
             lo = lo.min(l[i >> k]);
             hi = hi.max(h[i >> k]);
@@ -96,30 +98,78 @@ pub struct Columns {
     pub hi: Vec<f64>,
 }
 
-/// The min/max envelope of a channel per pixel column of a view `columns`
-/// pixels wide. A column covers the frames shown anywhere in its time span, so
-/// a spike of one frame is never lost when zoomed out; zoomed in past one frame
-/// per column, neighbouring columns repeat the frame they show. O(columns log n).
-pub fn envelope_columns(env: &Envelope, axis: &TimeAxis, view: &TimeView, columns: usize) -> Columns {
-    let mut out = Columns::default();
-    if axis.is_empty() || env.is_empty() || columns == 0 {
+/// The frames under each pixel column of a view `columns` pixels wide, found
+/// once per view and width and shared by every channel plotted.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ColumnFrames {
+    /// Column centres in seconds (columns past the recording are left out).
+    pub t: Vec<f64>,
+    /// Per column, the frames `a..b` shown anywhere in its time span.
+    pub frames: Vec<(usize, usize)>,
+}
+
+/// The frame shown at time `t`, searching forwards from frame `from` (which
+/// starts at or before `t`): galloping, so a sweep over increasing times costs
+/// O(log gap) per step and stays in cache, where a binary search over an hour
+/// of timestamps per column misses it.
+fn frame_at_from(axis: &TimeAxis, from: usize, t: f64) -> usize {
+    let n = axis.len();
+    let (mut lo, mut step) = (from, 1);
+    let mut hi = lo + 1;
+    while hi < n && axis.frame_start(hi) <= t {
+        lo = hi;
+        step *= 2;
+        hi = lo + step;
+    }
+    let mut hi = hi.min(n);
+    while hi - lo > 1 {
+        let mid = lo + (hi - lo) / 2;
+        if axis.frame_start(mid) <= t {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+/// Which frames each pixel column of the view covers. A column covers every
+/// frame shown anywhere in its time span, so a spike of one frame is never lost
+/// when zoomed out; zoomed in past one frame per column, neighbouring columns
+/// repeat the frame they show. O(columns log(frames per column)).
+pub fn column_frames(axis: &TimeAxis, view: &TimeView, columns: usize) -> ColumnFrames {
+    let mut out = ColumnFrames::default();
+    if axis.is_empty() || columns == 0 {
         return out;
     }
     let duration = axis.duration();
     let step = view.span / columns as f64;
+    // Both edges of a column from its index, so neighbours share them exactly;
+    // the frame shown at an edge is found once and serves both its columns.
+    let edge = |c: usize| view.start + c as f64 * step;
+    let mut shown_at_left = axis.frame_at(edge(0));
     for c in 0..columns {
-        // Both edges from the column index, so neighbours share them exactly.
-        let t0 = view.start + c as f64 * step;
-        let t1 = view.start + (c + 1) as f64 * step;
+        let (t0, t1) = (edge(c), edge(c + 1));
+        let first = shown_at_left;
+        let last = frame_at_from(axis, first, t1);
+        shown_at_left = last;
         if t1 <= 0.0 || t0 >= duration {
             continue;
         }
-        let first = axis.frame_at(t0);
-        let last = axis.frame_at(t1);
-        // Frames starting exactly at t1 belong to the next column.
+        // A frame starting exactly at t1 belongs to the next column.
         let end = if axis.frame_start(last) < t1 { last + 1 } else { last };
-        if let Some((lo, hi)) = env.range(first, end.max(first + 1)) {
-            out.t.push(t0 + step / 2.0);
+        out.t.push(t0 + step / 2.0);
+        out.frames.push((first, end.max(first + 1)));
+    }
+    out
+}
+
+/// The min/max envelope of one channel over the columns: O(columns log n).
+pub fn envelope_columns(env: &Envelope, columns: &ColumnFrames) -> Columns {
+    let mut out = Columns::default();
+    for (&t, &(a, b)) in columns.t.iter().zip(&columns.frames) {
+        if let Some((lo, hi)) = env.range(a, b) {
+            out.t.push(t);
             out.lo.push(lo as f64);
             out.hi.push(hi as f64);
         }
@@ -133,10 +183,14 @@ pub fn channel_label(profile: &DeviceProfile, channel: usize) -> String {
 }
 
 struct Cached {
+    dir: std::path::PathBuf,
     demo: String,
     frames: usize,
     channel: usize,
     envelope: Envelope,
+    /// The last columns drawn and the view and width they were for: while the
+    /// view stands still (scrubbing, playback inside the view) they are reused.
+    columns: Option<(TimeView, usize, Columns)>,
 }
 
 /// The panel's own state: the chosen channels and their envelopes for the
@@ -147,6 +201,8 @@ pub struct ChannelPanel {
     /// session is shown, when [`DEFAULT_CHANNELS`] are picked.
     chosen: Option<Vec<usize>>,
     cache: Vec<Cached>,
+    /// The frames under each plot column, for the view and width they were found for.
+    frames: Option<(TimeView, usize, ColumnFrames)>,
     /// The last frame's longest series (points) and plot width (pixel columns).
     last_points: (usize, usize),
 }
@@ -178,18 +234,19 @@ impl ChannelPanel {
         }
     }
 
-    /// The envelope of `channel` in `demo`, built on first use.
-    fn envelope(&mut self, loaded: &LoadedSession, demo: &Demonstration, channel: usize) -> &Envelope {
+    /// The cache index of `channel`'s envelope in `demo`, built on first use.
+    fn envelope(&mut self, loaded: &LoadedSession, demo: &Demonstration, channel: usize) -> usize {
         let frames = demo.frame_count();
-        let k = match self.cache.iter().position(|e| e.channel == channel && e.frames == frames && e.demo == demo.id) {
+        let same = |e: &Cached| e.channel == channel && e.frames == frames && e.demo == demo.id && e.dir == loaded.dir;
+        match self.cache.iter().position(same) {
             Some(k) => k,
             None => {
                 let envelope = Envelope::new(&loaded.channel_values(demo, channel));
-                self.cache.push(Cached { demo: demo.id.clone(), frames, channel, envelope });
+                let dir = loaded.dir.clone();
+                self.cache.push(Cached { dir, demo: demo.id.clone(), frames, channel, envelope, columns: None });
                 self.cache.len() - 1
             }
-        };
-        &self.cache[k].envelope
+        }
     }
 
     /// Draws the picker and one plot per kind of chosen channel (angles in
@@ -214,7 +271,7 @@ impl ChannelPanel {
             .filter(|&c| c < profile.channels.len())
             .collect();
         // Envelopes of channels no longer shown (or of another demonstration) go.
-        self.cache.retain(|e| e.demo == demo.id && chosen.contains(&e.channel));
+        self.cache.retain(|e| e.demo == demo.id && e.dir == loaded.dir && chosen.contains(&e.channel));
 
         ui.add_space(4.0);
         ui.horizontal(|ui| {
@@ -247,14 +304,9 @@ impl ChannelPanel {
             if group.is_empty() {
                 continue;
             }
-            // The envelopes exist before the plot borrows them.
-            for &c in &group {
-                self.envelope(loaded, demo, c);
-            }
-            let envelopes: Vec<(usize, &Envelope)> = group
-                .iter()
-                .filter_map(|&c| self.cache.iter().find(|e| e.channel == c).map(|e| (c, &e.envelope)))
-                .collect();
+            // The envelopes exist before the plot borrows the cache.
+            let entries: Vec<usize> = group.iter().map(|&c| self.envelope(loaded, demo, c)).collect();
+            let (cache, frames_cache) = (&mut self.cache, &mut self.frames);
             let response = Plot::new(("channel plot", name))
                 .height(PLOT_HEIGHT)
                 .legend(Legend::default().position(Corner::LeftTop))
@@ -270,8 +322,19 @@ impl ChannelPanel {
                     plot_ui.set_plot_bounds_x(view.start..=view.end());
                     let columns = plot_ui.response().rect.width().floor().max(0.0) as usize;
                     let mut points = (0, columns);
-                    for (k, &(c, env)) in envelopes.iter().enumerate() {
-                        let cols = envelope_columns(env, axis, &view, columns);
+                    if !matches!(frames_cache, Some((v, n, _)) if *v == view && *n == columns) {
+                        *frames_cache = Some((view, columns, column_frames(axis, &view, columns)));
+                    }
+                    let Some((_, _, under)) = frames_cache.as_ref() else { return points };
+                    for (k, &e) in entries.iter().enumerate() {
+                        let entry = &mut cache[e];
+                        let fresh = matches!(&entry.columns, Some((v, n, _)) if *v == view && *n == columns);
+                        if !fresh {
+                            let cols = envelope_columns(&entry.envelope, under);
+                            entry.columns = Some((view, columns, cols));
+                        }
+                        let Some((_, _, cols)) = &entry.columns else { continue };
+                        let c = entry.channel;
                         points.0 = cols.t.len().max(points.0);
                         let color = series_color(k);
                         plot_ui.add(
@@ -357,13 +420,13 @@ mod tests {
         values[123_457] = 50.0; // one frame, 20.6 min in
         let env = Envelope::new(&values);
         let whole = TimeView::fit(axis.duration());
-        let cols = envelope_columns(&env, &axis, &whole, 900);
+        let cols = envelope_columns(&env, &column_frames(&axis, &whole, 900));
         assert_eq!(cols.t.len(), 900);
         assert!(cols.t.windows(2).all(|w| w[0] < w[1]));
         assert_eq!(cols.hi.iter().filter(|&&h| h == 50.0).count(), 1, "the spike shows in exactly one column");
         // Zoomed to one second: 100 frames over 900 columns, each column one frame.
         let second = TimeView { start: 1234.5, span: 1.0 };
-        let cols = envelope_columns(&env, &axis, &second, 900);
+        let cols = envelope_columns(&env, &column_frames(&axis, &second, 900));
         assert_eq!(cols.t.len(), 900);
         for (k, (&lo, &hi)) in cols.lo.iter().zip(&cols.hi).enumerate() {
             let f = axis.frame_at(cols.t[k]);
@@ -373,12 +436,36 @@ mod tests {
     }
 
     #[test]
+    fn column_frames_agree_with_binary_searches_on_a_clock_that_skips() {
+        // Every 7th frame skipped: the index drifts away from t / period.
+        let mut ts = Vec::new();
+        let mut tick = 0u64;
+        while ts.len() < 20_000 {
+            ts.push(tick as f64 * 0.01);
+            tick += if ts.len() % 7 == 0 { 2 } else { 1 };
+        }
+        let axis = TimeAxis::new(&ts, 0.01);
+        for view in [TimeView::fit(axis.duration()), TimeView { start: 33.3, span: 0.4 }, TimeView { start: 1.0, span: 17.0 }]
+        {
+            let cf = column_frames(&axis, &view, 613);
+            assert_eq!(cf.t.len(), 613);
+            for (&t, &(a, b)) in cf.t.iter().zip(&cf.frames) {
+                let half = view.span / 613.0 / 2.0;
+                assert_eq!(a, axis.frame_at(t - half), "first frame of the column at {t}");
+                let last = axis.frame_at(t + half);
+                let end = if axis.frame_start(last) < t + half - 1e-9 { last + 1 } else { last };
+                assert!(b == end.max(a + 1) || b == end.max(a + 1) + 1 || b + 1 == end.max(a + 1), "{a}..{b} at {t}");
+            }
+        }
+    }
+
+    #[test]
     fn columns_past_the_end_are_left_out() {
         let axis = TimeAxis::new(&[0.0, 0.01, 0.02, 0.03], 0.01);
         let env = Envelope::new(&[1.0, 2.0, 3.0, 4.0]);
-        let cols = envelope_columns(&env, &axis, &TimeView { start: 0.0, span: 0.08 }, 8);
+        let cols = envelope_columns(&env, &column_frames(&axis, &TimeView { start: 0.0, span: 0.08 }, 8));
         assert_eq!(cols.t.len(), 4);
         assert_eq!(cols.lo, vec![1.0, 2.0, 3.0, 4.0]);
-        assert!(envelope_columns(&env, &axis, &TimeView { start: 0.0, span: 0.08 }, 0).t.is_empty());
+        assert!(column_frames(&axis, &TimeView { start: 0.0, span: 0.08 }, 0).t.is_empty());
     }
 }

@@ -273,12 +273,16 @@ impl GraspApp {
         });
         egui::Panel::bottom("timeline").resizable(false).show(ui, |ui| {
             ui.add_space(4.0);
-            ui.label(format!("{} ({}): reference  {}", demo.id, demo.user, demo.transcription.join(" ")));
+            // One line each, cut at the panel's edge: an hour's transcription
+            // wrapped would be hundreds of lines and tens of thousands of glyphs.
+            let reference = format!("{} ({}): reference  {}", demo.id, demo.user, demo.transcription.join(" "));
+            ui.add(egui::Label::new(reference).truncate());
             // The hypothesis printed just above the bar, as in the thesis's figures.
             match &demo.hypothesis {
                 Some(h) => {
                     let labels: Vec<&str> = h.segments.iter().map(|s| s.label.as_str()).collect();
-                    ui.monospace(format!("hypothesis ({}): {}", h.model_set, labels.join(" ")));
+                    let text = format!("hypothesis ({}): {}", h.model_set, labels.join(" "));
+                    ui.add(egui::Label::new(egui::RichText::new(text).monospace()).truncate());
                 }
                 None => {
                     ui.monospace("hypothesis: none stored");
