@@ -262,8 +262,7 @@ pub fn timeline_shape_count(
         timeline::Tier { name: "hypothesis", segments: demo.hypothesis.as_ref().map(|h| h.segments.as_slice()) },
         timeline::Tier { name: "reference", segments: demo.reference.as_deref() },
     ];
-    let timeline_input =
-        timeline::TimelineInput { axis, inventory: &loaded.session.inventory, tiers, frame, view };
+    let timeline_input = timeline::TimelineInput { axis, inventory: &loaded.session.inventory, tiers, frame, view };
     let mut commands = Vec::new();
     let out = ctx.run_ui(input(egui::vec2(width, 200.0), 0.0), |ui| {
         timeline::timeline_ui(ui, &timeline_input, &mut commands);

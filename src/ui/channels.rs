@@ -17,7 +17,7 @@
 use egui::{Color32, Stroke};
 use egui_plot::{Corner, FilledArea, Legend, Plot, VLine};
 
-use crate::data::{ChannelKind, DeviceProfile, Demonstration};
+use crate::data::{ChannelKind, Demonstration, DeviceProfile};
 
 use super::commands::Command;
 use super::loaded::LoadedSession;
@@ -35,28 +35,35 @@ const DEFAULT_CHANNELS: [&str; 2] = ["index_mpj", "tac_index_tip"];
 /// Non-finite samples are ignored.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Envelope {
-    /// Level k: per block of 2^k samples, (minimum, maximum); level 0 is the
-    /// series itself. A block with no finite sample holds (+inf, -inf).
-    levels: Vec<(Vec<f32>, Vec<f32>)>,
+    /// Level k: per block of 2^k samples, [minimum, maximum] side by side (one
+    /// cache line serves both); level 0 is the series itself. A block with no
+    /// finite sample holds [+inf, -inf].
+    levels: Vec<Vec<[f32; 2]>>,
 }
+
+/// Columns of at least this many frames are summed up from blocks of an
+/// eighth of a column or less (see [`Envelope::range_coarse`]).
+const COARSE_FRAMES: usize = 16;
 
 impl Envelope {
     /// Builds the pyramid of a series (O(n) time, about 4n floats of memory).
     pub fn new(values: &[f32]) -> Self {
-        let lo: Vec<f32> = values.iter().map(|&v| if v.is_finite() { v } else { f32::INFINITY }).collect();
-        let hi: Vec<f32> = values.iter().map(|&v| if v.is_finite() { v } else { f32::NEG_INFINITY }).collect();
-        let mut levels = vec![(lo, hi)];
-        while let Some((lo, hi)) = levels.last().filter(|(lo, _)| lo.len() > 1) {
-            let next_lo = lo.chunks(2).map(|c| c.iter().copied().fold(f32::INFINITY, f32::min)).collect();
-            let next_hi = hi.chunks(2).map(|c| c.iter().copied().fold(f32::NEG_INFINITY, f32::max)).collect();
-            levels.push((next_lo, next_hi));
+        let base: Vec<[f32; 2]> =
+            values.iter().map(|&v| if v.is_finite() { [v, v] } else { [f32::INFINITY, f32::NEG_INFINITY] }).collect();
+        let mut levels = vec![base];
+        while let Some(last) = levels.last().filter(|l| l.len() > 1) {
+            let next = last
+                .chunks(2)
+                .map(|c| c.iter().fold([f32::INFINITY, f32::NEG_INFINITY], |m, x| [m[0].min(x[0]), m[1].max(x[1])]))
+                .collect();
+            levels.push(next);
         }
         Self { levels }
     }
 
     /// The number of samples.
     pub fn len(&self) -> usize {
-        self.levels.first().map_or(0, |(lo, _)| lo.len())
+        self.levels.first().map_or(0, Vec::len)
     }
 
     /// True without samples.
@@ -69,7 +76,7 @@ impl Envelope {
     pub fn range(&self, a: usize, b: usize) -> Option<(f32, f32)> {
         let b = b.min(self.len());
         let top = self.levels.len() - 1;
-        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        let mut m = [f32::INFINITY, f32::NEG_INFINITY];
         let mut i = a;
         while i < b {
             // The largest block that starts at i (aligned: k <= trailing zeros of
@@ -77,12 +84,28 @@ impl Envelope {
             let aligned = if i == 0 { top } else { i.trailing_zeros() as usize };
             let fits = (b - i).ilog2() as usize;
             let k = aligned.min(fits).min(top);
-            let (l, h) = &self.levels[k];
-            lo = lo.min(l[i >> k]);
-            hi = hi.max(h[i >> k]);
+            let x = self.levels[k][i >> k];
+            m = [m[0].min(x[0]), m[1].max(x[1])];
             i += 1 << k;
         }
-        (lo <= hi).then_some((lo, hi))
+        (m[0] <= m[1]).then_some((m[0], m[1]))
+    }
+
+    /// Like [`Self::range`] for a long range, from the blocks of 2^k samples
+    /// with 2^k at most an eighth of it that overlap it: contiguous in one level
+    /// (one or two cache lines, where the exact sum visits two blocks on every
+    /// level), at the price of reaching less than an eighth of the range past
+    /// either end, a fraction of a pixel when the range is a column.
+    pub fn range_coarse(&self, a: usize, b: usize) -> Option<(f32, f32)> {
+        let b = b.min(self.len());
+        if b <= a {
+            return None;
+        }
+        let k = ((b - a) / 8).max(1).ilog2().min(self.levels.len() as u32 - 1) as usize;
+        let m = self.levels[k][a >> k..=(b - 1) >> k]
+            .iter()
+            .fold([f32::INFINITY, f32::NEG_INFINITY], |m, x| [m[0].min(x[0]), m[1].max(x[1])]);
+        (m[0] <= m[1]).then_some((m[0], m[1]))
     }
 }
 
@@ -164,11 +187,14 @@ pub fn column_frames(axis: &TimeAxis, view: &TimeView, columns: usize) -> Column
     out
 }
 
-/// The min/max envelope of one channel over the columns: O(columns log n).
+/// The min/max envelope of one channel over the columns: O(columns log n);
+/// columns of many frames may reach a sub-pixel distance past their edges
+/// ([`Envelope::range_coarse`]).
 pub fn envelope_columns(env: &Envelope, columns: &ColumnFrames) -> Columns {
     let mut out = Columns::default();
     for (&t, &(a, b)) in columns.t.iter().zip(&columns.frames) {
-        if let Some((lo, hi)) = env.range(a, b) {
+        let m = if b - a >= COARSE_FRAMES { env.range_coarse(a, b) } else { env.range(a, b) };
+        if let Some((lo, hi)) = m {
             out.t.push(t);
             out.lo.push(lo as f64);
             out.hi.push(hi as f64);
@@ -383,7 +409,8 @@ mod tests {
     use super::*;
 
     fn brute(values: &[f32], a: usize, b: usize) -> Option<(f32, f32)> {
-        let v: Vec<f32> = values[a.min(values.len())..b.min(values.len())].iter().copied().filter(|x| x.is_finite()).collect();
+        let v: Vec<f32> =
+            values[a.min(values.len())..b.min(values.len())].iter().copied().filter(|x| x.is_finite()).collect();
         if v.is_empty() {
             None
         } else {
@@ -401,8 +428,17 @@ mod tests {
         }
         let env = Envelope::new(&values);
         assert_eq!(env.len(), 1037);
-        for (a, b) in [(0, 1037), (0, 1), (5, 6), (3, 900), (600, 640), (599, 641), (1000, 2000), (17, 17), (512, 1024)] {
+        for (a, b) in [(0, 1037), (0, 1), (5, 6), (3, 900), (600, 640), (599, 641), (1000, 2000), (17, 17), (512, 1024)]
+        {
             assert_eq!(env.range(a, b), brute(&values, a, b), "{a}..{b}");
+        }
+        // The coarse sum covers the range and reaches at most an eighth past it.
+        for (a, b) in [(0, 1037), (3, 900), (100, 164), (599, 1000)] {
+            let (lo, hi) = env.range_coarse(a, b).expect("finite samples");
+            let exact = brute(&values, a, b).expect("finite samples");
+            let reach = (b - a) / 8;
+            let wide = brute(&values, a.saturating_sub(reach), b + reach).expect("finite samples");
+            assert!(lo <= exact.0 && hi >= exact.1 && lo >= wide.0 && hi <= wide.1, "{a}..{b}");
         }
         for a in (0..1037).step_by(37) {
             for b in (a..1100).step_by(53) {
@@ -445,7 +481,8 @@ mod tests {
             tick += if ts.len() % 7 == 0 { 2 } else { 1 };
         }
         let axis = TimeAxis::new(&ts, 0.01);
-        for view in [TimeView::fit(axis.duration()), TimeView { start: 33.3, span: 0.4 }, TimeView { start: 1.0, span: 17.0 }]
+        for view in
+            [TimeView::fit(axis.duration()), TimeView { start: 33.3, span: 0.4 }, TimeView { start: 1.0, span: 17.0 }]
         {
             let cf = column_frames(&axis, &view, 613);
             assert_eq!(cf.t.len(), 613);
