@@ -65,8 +65,12 @@ pub struct ZoomFigures {
     pub span_s: f64,
     /// Frames measured.
     pub frames: usize,
-    /// UI work per frame (`run_ui` over the app), milliseconds: median, 95th percentile, maximum.
+    /// UI work per frame (`run_ui` over the app), wall-clock milliseconds:
+    /// median, 95th percentile, maximum.
     pub ui_ms: [f64; 3],
+    /// The same in CPU time of the thread (blind to preemption by other
+    /// processes; zeros where the platform has no thread clock).
+    pub ui_cpu_ms: [f64; 3],
     /// Tessellation of that frame's shapes, milliseconds: median, 95th percentile, maximum.
     pub tessellate_ms: [f64; 3],
     /// Shapes the whole app emitted per frame: median and maximum.
@@ -238,6 +242,22 @@ fn ms(since: Instant) -> f64 {
     since.elapsed().as_secs_f64() * 1e3
 }
 
+/// The CPU time this thread has used, in milliseconds: on a machine shared with
+/// other work the wall clock of a 1 ms frame includes whole time slices given
+/// to other processes; this does not.
+#[cfg(unix)]
+fn thread_cpu_ms() -> Option<f64> {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: clock_gettime only writes the timespec we pass, which lives on this stack frame.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    (rc == 0).then(|| ts.tv_sec as f64 * 1e3 + ts.tv_nsec as f64 / 1e6)
+}
+
+#[cfg(not(unix))]
+fn thread_cpu_ms() -> Option<f64> {
+    None
+}
+
 fn input(size: egui::Vec2, time: f64) -> egui::RawInput {
     egui::RawInput {
         screen_rect: Some(egui::Rect::from_min_size(egui::Pos2::ZERO, size)),
@@ -308,7 +328,8 @@ pub fn measure(args: &BenchAppArgs) -> Result<BenchAppReport> {
     let n = args.frames.max(2);
     for &span in &ZOOM_SPANS {
         let span = span.min(duration);
-        let (mut ui_t, mut tess_t, mut shapes, mut verts) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let (mut ui_t, mut ui_cpu, mut tess_t, mut shapes, mut verts) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let (mut timeline_max, mut points_max, mut plot_columns) = (0usize, 0usize, 0usize);
         for i in 0..n {
             // The view pans from the start of the hour to its end while the
@@ -318,9 +339,10 @@ pub fn measure(args: &BenchAppArgs) -> Result<BenchAppReport> {
             app.apply(Command::SetView(view));
             app.apply(Command::Seek(view.start + span * frac));
             clock += 1.0 / 60.0;
-            let t = Instant::now();
+            let (t, cpu) = (Instant::now(), thread_cpu_ms());
             let out = ctx.run_ui(input(size, clock), |ui| app.frame_ui(ui));
             ui_t.push(ms(t));
+            ui_cpu.push(cpu.zip(thread_cpu_ms()).map_or(0.0, |(a, b)| b - a));
             shapes.push(out.shapes.len());
             let t = Instant::now();
             let prims = ctx.tessellate(out.shapes, out.pixels_per_point);
@@ -348,6 +370,7 @@ pub fn measure(args: &BenchAppArgs) -> Result<BenchAppReport> {
             span_s: span,
             frames: n,
             ui_ms: percentiles(&ui_t),
+            ui_cpu_ms: percentiles(&ui_cpu),
             tessellate_ms: percentiles(&tess_t),
             app_shapes: [shapes[shapes.len() / 2], shapes[shapes.len() - 1]],
             vertices_median: verts[verts.len() / 2],
@@ -380,7 +403,7 @@ pub fn render(r: &BenchAppReport) -> String {
          \x20 window {}x{} px, headless (no GPU, no 3D hand); plots of {}\n\
          open: {:.0} ms (scoring and setup {:.0} ms, select {:.1} ms, first frame {:.1} ms)\n\
          scrubbing, {} frames per zoom level; UI = run_ui over the app, tessellation separate (ms: median / p95 / max)\n\
-         \x20 {:>8}  {:>22}  {:>22}  {:>13}  {:>9}  {:>20}  {:>16}\n",
+         \x20 {:>8}  {:>22}  {:>22}  {:>22}  {:>13}  {:>9}  {:>20}  {:>16}\n",
         r.demo_frames,
         r.demo_frames as f64 / 100.0,
         r.reference_segments,
@@ -394,7 +417,8 @@ pub fn render(r: &BenchAppReport) -> String {
         r.first_frame_ms,
         r.zooms.first().map_or(0, |z| z.frames),
         "span",
-        "UI ms",
+        "UI ms (wall)",
+        "UI ms (thread CPU)",
         "tessellate ms",
         "app shapes",
         "vertices",
@@ -404,11 +428,14 @@ pub fn render(r: &BenchAppReport) -> String {
     for z in &r.zooms {
         let span = if z.span_s >= 60.0 { format!("{:.0} min", z.span_s / 60.0) } else { format!("{:.0} s", z.span_s) };
         s += &format!(
-            "  {:>8}  {:>6.2} / {:>6.2} / {:>6.2}  {:>6.2} / {:>6.2} / {:>6.2}  {:>6} / {:>5}  {:>9}  {:>12} / {:>4}  {:>9} / {:>4}\n",
+            "  {:>8}  {:>6.2} / {:>6.2} / {:>6.2}  {:>6.2} / {:>6.2} / {:>6.2}  {:>6.2} / {:>6.2} / {:>6.2}  {:>6} / {:>5}  {:>9}  {:>12} / {:>4}  {:>9} / {:>4}\n",
             span,
             z.ui_ms[0],
             z.ui_ms[1],
             z.ui_ms[2],
+            z.ui_cpu_ms[0],
+            z.ui_cpu_ms[1],
+            z.ui_cpu_ms[2],
             z.tessellate_ms[0],
             z.tessellate_ms[1],
             z.tessellate_ms[2],

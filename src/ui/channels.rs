@@ -333,7 +333,7 @@ impl ChannelPanel {
             // The envelopes exist before the plot borrows the cache.
             let entries: Vec<usize> = group.iter().map(|&c| self.envelope(loaded, demo, c)).collect();
             let (cache, frames_cache) = (&mut self.cache, &mut self.frames);
-            let response = Plot::new(("channel plot", name))
+            let plot = Plot::new(("channel plot", name))
                 .height(PLOT_HEIGHT)
                 .legend(Legend::default().position(Corner::LeftTop))
                 .allow_zoom([true, false])
@@ -343,8 +343,10 @@ impl ChannelPanel {
                 .allow_double_click_reset(false)
                 .auto_bounds([false, true])
                 .y_axis_label(unit)
-                .x_axis_formatter(|mark, _| format_time(mark.value, mark.step_size))
-                .show(ui, |plot_ui| {
+                .x_axis_formatter(|mark, _| format_time(mark.value, mark.step_size));
+            // egui_plot names none of its widgets; screen readers and kittest need a name.
+            let response = ui.name_inputs(format!("Channel plot ({name})"), |ui| {
+                plot.show(ui, |plot_ui| {
                     plot_ui.set_plot_bounds_x(view.start..=view.end());
                     let columns = plot_ui.response().rect.width().floor().max(0.0) as usize;
                     let mut points = (0, columns);
@@ -372,7 +374,8 @@ impl ChannelPanel {
                     // The current frame, as the timeline's white bar.
                     plot_ui.vline(VLine::new("", t_frame).color(Color32::WHITE).width(1.5));
                     points
-                });
+                })
+            });
             last_points = (last_points.0.max(response.inner.0), last_points.1.max(response.inner.1));
             let bounds = response.transform.bounds();
             let (x0, x1) = (bounds.min()[0], bounds.max()[0]);
@@ -494,6 +497,78 @@ mod tests {
                 assert!(b == end.max(a + 1) || b == end.max(a + 1) + 1 || b + 1 == end.max(a + 1), "{a}..{b} at {t}");
             }
         }
+    }
+
+    /// One frame of the panel alone in an 800x400 window; returns its commands.
+    fn panel_frame(
+        ctx: &egui::Context,
+        panel: &mut ChannelPanel,
+        loaded: &LoadedSession,
+        view: TimeView,
+        events: Vec<egui::Event>,
+        time: f64,
+    ) -> Vec<Command> {
+        let demo = &loaded.session.demonstrations[0];
+        let axis = TimeAxis::new(&demo.timestamps, 0.01);
+        let input = egui::RawInput {
+            screen_rect: Some(egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(800.0, 400.0))),
+            time: Some(time),
+            events,
+            ..Default::default()
+        };
+        let mut commands = Vec::new();
+        let _ = ctx.run_ui(input, |ui| panel.ui(ui, loaded, demo, &axis, view, 10, &mut commands));
+        commands
+    }
+
+    #[test]
+    fn the_view_drives_the_plots_and_zooming_or_dragging_a_plot_sets_the_view() {
+        let session = crate::sim::simulate_session(&crate::sim::CorpusConfig::small(4), "plots").expect("simulates");
+        let loaded = LoadedSession::from_session(std::path::PathBuf::from("<test>"), session);
+        let ctx = egui::Context::default();
+        let mut panel = ChannelPanel::default();
+        let view = TimeView { start: 2.0, span: 4.0 };
+        // Left alone, the plots follow the view and push nothing back (no feedback loop).
+        for k in 0..3 {
+            let commands = panel_frame(&ctx, &mut panel, &loaded, view, Vec::new(), k as f64 * 0.1);
+            assert!(commands.is_empty(), "{commands:?}");
+        }
+        assert_eq!(panel.chosen().len(), 2, "the default channels");
+        let (points, columns) = panel.last_points();
+        assert!(points > 0 && points <= columns && columns < 800, "{points} points, {columns} columns");
+        // Zooming over the first plot (the angles) zooms the view about the pointer.
+        let over = egui::pos2(500.0, 80.0);
+        let commands = panel_frame(
+            &ctx,
+            &mut panel,
+            &loaded,
+            view,
+            vec![egui::Event::PointerMoved(over), egui::Event::Zoom(2.0)],
+            0.4,
+        );
+        let zoomed = commands.iter().find_map(|c| match c {
+            Command::SetView(v) => Some(*v),
+            _ => None,
+        });
+        let zoomed = zoomed.expect("zooming a plot sets the view");
+        assert!((zoomed.span - 2.0).abs() < 0.05, "{zoomed:?}");
+        assert!(zoomed.start > view.start && zoomed.end() < view.end(), "{zoomed:?}");
+        // Dragging left shows later times.
+        let press = |pressed| egui::Event::PointerButton {
+            pos: over,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        };
+        let _ = panel_frame(&ctx, &mut panel, &loaded, view, vec![egui::Event::PointerMoved(over), press(true)], 0.5);
+        let to = over - egui::vec2(100.0, 0.0);
+        let commands = panel_frame(&ctx, &mut panel, &loaded, view, vec![egui::Event::PointerMoved(to)], 0.6);
+        let dragged = commands.iter().find_map(|c| match c {
+            Command::SetView(v) => Some(*v),
+            _ => None,
+        });
+        let dragged = dragged.expect("dragging a plot sets the view");
+        assert!(dragged.start > view.start && (dragged.span - view.span).abs() < 1e-6, "{dragged:?}");
     }
 
     #[test]
