@@ -34,9 +34,18 @@ pub struct BenchArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
-    /// Another benchmark (`load`); without one, decoding and training.
+    /// Another benchmark instead of the engine's.
     #[command(subcommand)]
-    pub command: Option<super::bench_load::BenchCommand>,
+    pub case: Option<BenchCase>,
+}
+
+/// The benchmarks besides the engine's.
+#[derive(Debug, Clone, clap::Subcommand)]
+pub enum BenchCase {
+    /// The desktop app on a one-hour demonstration: open time, UI work per frame.
+    App(super::bench_app::BenchAppArgs),
+    /// Simulate a corpus ten times the thesis's and train on it, printing time and peak memory.
+    Load(super::bench_load::BenchLoadArgs),
 }
 
 /// The figures a run prints.
@@ -80,8 +89,12 @@ fn thesis_topology() -> TopologyConfig {
 
 /// Runs the benchmark and prints it.
 pub fn run(args: &BenchArgs, mem: &dyn MemoryProbe) -> Result<()> {
-    if let Some(cmd) = &args.command {
-        return super::bench_load::run(cmd, mem);
+    match &args.case {
+        Some(BenchCase::App(a)) => return super::bench_app::run(a),
+        Some(BenchCase::Load(a)) => {
+            return super::bench_load::run(&super::bench_load::BenchCommand::Load(a.clone()), mem)
+        }
+        None => {}
     }
     let report = measure(args, mem)?;
     if args.json {

@@ -269,7 +269,7 @@ impl GraspApp {
         true
     }
 
-    pub(super) fn save(&mut self) -> bool {
+    pub(super) fn save_session(&mut self) -> bool {
         match self.loaded.as_ref().map(|l| l.dir.clone()) {
             Some(dir) => self.save_to(&dir),
             None => false,
@@ -313,7 +313,7 @@ impl GraspApp {
         match r {
             Resolution::Cancel => {}
             Resolution::Save => {
-                if self.save() {
+                if self.save_session() {
                     self.go_on(what, ctx);
                 }
             }

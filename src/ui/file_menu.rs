@@ -187,7 +187,7 @@ impl GraspApp {
         if let Some(last) = self.files.settings.last_session.clone() {
             match LoadedSession::open(&last) {
                 Ok(l) => {
-                    self.install(l);
+                    self.open_loaded(l);
                     return;
                 }
                 // Not an error window: the app opens the sample instead, as promised.

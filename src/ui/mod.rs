@@ -5,6 +5,7 @@
 //! - [`browser`]: users and demonstrations, train/test tags, error counts;
 //! - [`tactile`]: the pad heatmap; [`hand_view`]: the 3D hand;
 //! - [`timeline`]: the coloured reference and hypothesis tiers, the ruler, the playhead;
+//! - [`channels`]: plots of chosen channels under the timeline, on its time axis;
 //! - [`playback`]: play/pause, speed, stepping; [`shortcuts`]: every key in one table;
 //! - [`editing`], [`history`], [`recovery`]: label correction with undo, redo and
 //!   a recovery file; [`inspector`]: the table of recognition errors;
@@ -14,6 +15,7 @@
 //!   runner) and [`confusion`] (the clickable confusion matrix).
 
 pub mod browser;
+pub mod channels;
 pub mod commands;
 pub mod confusion;
 pub mod editing;
@@ -85,6 +87,7 @@ pub struct GraspApp {
     playback: Playback,
     view: TimeView,
     hand: HandView,
+    channels: channels::ChannelPanel,
     shortcuts: Vec<Shortcut>,
     show_help: bool,
     error: Option<String>,
@@ -122,20 +125,36 @@ impl GraspApp {
         Self::with_settings(cc, settings::Settings::from_storage(cc.storage), session_dir)
     }
 
+    /// The app without eframe or a GL context (benchmarks, tests): everything
+    /// but the 3D scene, as under kittest. Drive it with [`Self::frame_ui`].
+    pub fn headless(ctx: &egui::Context, session_dir: Option<&Path>) -> Self {
+        Self::with_hand(ctx, HandView::new(None), settings::Settings::default(), session_dir)
+    }
+
     /// As [`GraspApp::new`] with these settings (recent sessions, speed).
     pub fn with_settings(
         cc: &eframe::CreationContext<'_>,
         settings: settings::Settings,
         session_dir: Option<&Path>,
     ) -> Self {
-        cc.egui_ctx.set_visuals(egui::Visuals::dark());
+        Self::with_hand(&cc.egui_ctx, HandView::new(cc.gl.clone()), settings, session_dir)
+    }
+
+    fn with_hand(
+        ctx: &egui::Context,
+        hand: HandView,
+        settings: settings::Settings,
+        session_dir: Option<&Path>,
+    ) -> Self {
+        ctx.set_visuals(egui::Visuals::dark());
         let mut app = Self {
             loaded: None,
             selected: 0,
             axis: TimeAxis::new(&[], 0.01),
             playback: Playback::default(),
             view: TimeView::fit(1.0),
-            hand: HandView::new(cc.gl.clone()),
+            hand,
+            channels: channels::ChannelPanel::default(),
             shortcuts: shortcuts::table(),
             show_help: false,
             error: None,
@@ -150,7 +169,7 @@ impl GraspApp {
             inspector: InspectorState::default(),
             highlight: None,
             selection: None,
-            ctx: Some(cc.egui_ctx.clone()),
+            ctx: Some(ctx.clone()),
             files: file_menu::FileState::new(settings),
             training: training::TrainingPanel::default(),
         };
@@ -269,7 +288,7 @@ impl GraspApp {
 
     fn open(&mut self, dir: &Path) {
         match LoadedSession::open(dir) {
-            Ok(l) => self.install(l),
+            Ok(l) => self.open_loaded(l),
             Err(e) => {
                 self.error = Some(format!("{e:#}"));
                 self.files.error_title = "Could not open the session";
@@ -277,9 +296,9 @@ impl GraspApp {
         }
     }
 
-    /// Shows a session just read: a fresh history, its first demonstration,
+    /// Shows a session just read (or built in memory by a benchmark): a fresh history, its first demonstration,
     /// and the offer of any edits left in its recovery file.
-    fn install(&mut self, l: LoadedSession) {
+    pub fn open_loaded(&mut self, l: LoadedSession) {
         let dir = l.dir.clone();
         self.shortcuts = shortcuts::table_for(&l.session.inventory);
         self.loaded = Some(l);
@@ -293,6 +312,11 @@ impl GraspApp {
         self.select(0);
         self.check_recovery();
         self.files.settings.remember(&dir);
+    }
+
+    /// The channel plots' panel state (which channels are shown).
+    pub fn channels_mut(&mut self) -> &mut channels::ChannelPanel {
+        &mut self.channels
     }
 
     fn select(&mut self, index: usize) {
@@ -409,7 +433,7 @@ impl GraspApp {
             Command::Undo => self.undo(),
             Command::Redo => self.redo(),
             Command::Save => {
-                self.save();
+                self.save_session();
             }
             Command::SaveAsDialog => self.save_as_dialog(),
             Command::SaveAs(dir) => {
@@ -629,14 +653,23 @@ impl GraspApp {
             });
             return;
         };
+        // Added before the timeline's panel so that it sits below it.
+        let view = self.view;
+        egui::Panel::bottom("channels").resizable(false).show(ui, |ui| {
+            self.channels.ui(ui, loaded, demo, &self.axis, view, frame, commands);
+        });
         egui::Panel::bottom("timeline").resizable(false).show(ui, |ui| {
             ui.add_space(4.0);
-            ui.label(format!("{} ({}): reference  {}", demo.id, demo.user, demo.transcription.join(" ")));
+            // One line each, cut at the panel's edge: an hour's transcription
+            // wrapped would be hundreds of lines and tens of thousands of glyphs.
+            let reference = format!("{} ({}): reference  {}", demo.id, demo.user, demo.transcription.join(" "));
+            ui.add(egui::Label::new(reference).truncate());
             // The hypothesis printed just above the bar, as in the thesis's figures.
             match &demo.hypothesis {
                 Some(h) => {
                     let labels: Vec<&str> = h.segments.iter().map(|s| s.label.as_str()).collect();
-                    ui.monospace(format!("hypothesis ({}): {}", h.model_set, labels.join(" ")));
+                    let text = format!("hypothesis ({}): {}", h.model_set, labels.join(" "));
+                    ui.add(egui::Label::new(egui::RichText::new(text).monospace()).truncate());
                 }
                 None => {
                     ui.monospace("hypothesis: none stored");
@@ -649,7 +682,7 @@ impl GraspApp {
                 },
                 timeline::Tier { name: "reference", segments: demo.reference.as_deref() },
             ];
-            let errors = loaded
+            let mut errors: Vec<timeline::ErrorMark> = loaded
                 .errors
                 .get(&demo.id)
                 .map(|errs| {
@@ -661,6 +694,7 @@ impl GraspApp {
                         .collect()
                 })
                 .unwrap_or_default();
+            errors.sort_by_key(|e| e.span.0);
             let highlight = self.highlight.as_ref().filter(|(d, _)| *d == demo.id).map(|(_, s)| *s);
             let input = timeline::TimelineInput {
                 axis: &self.axis,
@@ -687,16 +721,17 @@ impl GraspApp {
     }
 }
 
-impl eframe::App for GraspApp {
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+impl GraspApp {
+    /// One frame of the whole UI: what [`eframe::App::ui`] runs, callable
+    /// without eframe (benchmarks drive it on a bare [`egui::Context`]).
+    pub fn frame_ui(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
         self.ctx = Some(ctx.clone());
         // Shortcuts first, so a focused button never eats Space or the arrows.
         let mut commands = std::mem::take(&mut self.commands);
-        // Not while typing: Space and the arrows belong to the text field then.
-        if !ctx.text_edit_focused() {
-            commands.extend(shortcuts::consume(&ctx, &self.shortcuts));
-        }
+        // While typing only Ctrl shortcuts apply (see `shortcuts::consume`):
+        // Space, digits and the arrows belong to the text field then.
+        commands.extend(shortcuts::consume(&ctx, &self.shortcuts));
         self.training.jobs.poll();
 
         let dt = ctx.input(|i| i.stable_dt) as f64;
@@ -746,6 +781,12 @@ impl eframe::App for GraspApp {
             ctx.send_viewport_cmd(egui::ViewportCommand::Close);
             self.files.quitting = true;
         }
+    }
+}
+
+impl eframe::App for GraspApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        self.frame_ui(ui);
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {

@@ -400,15 +400,19 @@ pub fn timeline_ui(ui: &mut egui::Ui, input: &TimelineInput<'_>, commands: &mut 
     let tiers_bottom = tier_top(input.tiers.len().saturating_sub(1)) + TIER_H;
 
     // Error markers in the strip under the first tier: one box per error,
-    // never narrower than 3 px so a one-frame insertion still shows.
+    // never narrower than 3 px so a one-frame insertion still shows. Zoomed
+    // out, a marker that starts inside the one drawn before it is skipped, so
+    // an hour of errors draws at most one box per pixel column.
     if input.tiers.len() > 1 {
         let strip_top = tier_top(0) + TIER_H + 2.0;
+        let mut drawn_to = f32::NEG_INFINITY;
         for e in &input.errors {
             let (x0, x1) = span_x(e.span);
-            if x1 < left || x0 > bars.right() {
+            if x1 < left || x0 > bars.right() || x0.max(left) < drawn_to {
                 continue;
             }
             let (x0, x1) = (x0.max(left), x1.min(bars.right()).max(x0.max(left) + 3.0));
+            drawn_to = x1.max(x0 + 1.0);
             let r = Rect::from_min_max(Pos2::new(x0, strip_top), Pos2::new(x1, strip_top + GAP - 4.0));
             let color = super::inspector::kind_color(e.kind);
             painter.rect_filled(r, CornerRadius::same(2), color);
