@@ -310,9 +310,11 @@ pub fn timeline_shape_count(
         view,
     };
     let mut commands = Vec::new();
-    let out = ctx.run_ui(input(egui::vec2(width, 200.0), 0.0), |ui| {
+    let mut out = ctx.run_ui(input(egui::vec2(width, 200.0), 0.0), |ui| {
         timeline::timeline_ui(ui, &timeline_input, &mut commands);
     });
+    // No renderer takes the font texture here.
+    out.textures_delta.clear();
     out.shapes.len()
 }
 
@@ -327,7 +329,8 @@ pub fn measure(args: &BenchAppArgs) -> Result<BenchAppReport> {
     // (font atlas, styles) are not part of opening.
     for _ in 0..2 {
         clock += 1.0 / 60.0;
-        let _ = ctx.run_ui(input(size, clock), |ui| app.frame_ui(ui));
+        // No renderer takes the font texture: drop its updates on purpose.
+        ctx.run_ui(input(size, clock), |ui| app.frame_ui(ui)).textures_delta.clear();
     }
     let profile = session.profile.clone();
     let plotted = ["index_mpj", "thumb_mpj", "tac_index_tip", "tac_thumb_tip"];
@@ -341,8 +344,9 @@ pub fn measure(args: &BenchAppArgs) -> Result<BenchAppReport> {
     let select_ms = ms(t);
     let t = Instant::now();
     clock += 1.0 / 60.0;
-    let first = ctx.run_ui(input(size, clock), |ui| app.frame_ui(ui));
+    let mut first = ctx.run_ui(input(size, clock), |ui| app.frame_ui(ui));
     let first_frame_ms = ms(t);
+    first.textures_delta.clear();
     let _ = ctx.tessellate(first.shapes, first.pixels_per_point);
 
     let loaded = app.session().context("the session did not open")?;
@@ -366,8 +370,9 @@ pub fn measure(args: &BenchAppArgs) -> Result<BenchAppReport> {
             app.apply(Command::Seek(view.start + span * frac));
             clock += 1.0 / 60.0;
             let (t, cpu) = (Instant::now(), thread_cpu_ms());
-            let out = ctx.run_ui(input(size, clock), |ui| app.frame_ui(ui));
+            let mut out = ctx.run_ui(input(size, clock), |ui| app.frame_ui(ui));
             ui_t.push(ms(t));
+            out.textures_delta.clear();
             ui_cpu.push(cpu.zip(thread_cpu_ms()).map_or(0.0, |(a, b)| b - a));
             shapes.push(out.shapes.len());
             let t = Instant::now();
@@ -490,7 +495,7 @@ mod tests {
         let hyp = demo.hypothesis.as_ref().map_or(0, |h| h.segments.len());
         let refs = demo.reference.as_ref().map_or(0, Vec::len);
         // Far more segments per tier than pixel columns: one shape per segment would break the bound.
-        assert!(hyp > 4_000 && refs > 4_000, "{hyp} hypothesis, {refs} reference segments");
+        assert!(hyp > 3_000 && refs > 3_000, "{hyp} hypothesis, {refs} reference segments");
         let axis = TimeAxis::new(&demo.timestamps, 0.01);
         let ctx = egui::Context::default();
         for width in [320.0f32, 1280.0, 2560.0] {

@@ -517,7 +517,8 @@ mod tests {
             ..Default::default()
         };
         let mut commands = Vec::new();
-        let _ = ctx.run_ui(input, |ui| panel.ui(ui, loaded, demo, &axis, view, 10, &mut commands));
+        // No renderer takes the font texture in this test.
+        ctx.run_ui(input, |ui| panel.ui(ui, loaded, demo, &axis, view, 10, &mut commands)).textures_delta.clear();
         commands
     }
 

@@ -317,6 +317,8 @@ mod tests {
             [
                 "Open session…",
                 OPEN_RECENT,
+                "Save",
+                "Save as…",
                 "Import CSV…",
                 "Import tiers (EAF/TextGrid/HTK label)…",
                 "Export tiers…",
