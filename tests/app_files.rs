@@ -138,8 +138,9 @@ fn the_import_dialog_previews_a_csv_and_imports_it() {
     h.run();
     // The preview: the mapped channels and their transformed values.
     h.get_by_label_contains("(3 frames)");
+    // (The channel plots under the timeline may show the same names.)
     for channel in ["index_mpj", "index_pij", "tac_index_tip", "tac_thumb_tip"] {
-        h.get_by_label(channel);
+        assert!(h.query_all_by_label(channel).next().is_some(), "{channel}");
     }
     h.get_by_label("4000"); // 4095 - 95 on the inverted pad, row 3
     h.get_by_label("(new user)");

@@ -113,6 +113,8 @@ pub struct GraspApp {
     selection: Option<(f64, f64)>,
     /// The context of the last frame (to close the window after a question).
     ctx: Option<egui::Context>,
+    /// The browser's filter and order.
+    browser: browser::BrowserState,
     files: file_menu::FileState,
     training: training::TrainingPanel,
 }
@@ -170,6 +172,7 @@ impl GraspApp {
             highlight: None,
             selection: None,
             ctx: Some(ctx.clone()),
+            browser: browser::BrowserState::default(),
             files: file_menu::FileState::new(settings),
             training: training::TrainingPanel::default(),
         };
@@ -645,7 +648,7 @@ impl GraspApp {
             return;
         };
         egui::Panel::left("browser").resizable(true).default_size(250.0).show(ui, |ui| {
-            browser::browser_ui(ui, loaded, self.selected, commands);
+            browser::browser_ui(ui, loaded, self.selected, &mut self.browser, commands);
         });
         let Some(demo) = loaded.session.demonstrations.get(self.selected) else {
             egui::CentralPanel::default().show(ui, |ui| {
