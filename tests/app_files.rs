@@ -3,6 +3,8 @@
 //! run here: the tests set what a dialog would pick (the import dialog's
 //! files) or push the command the dialog's answer becomes.
 
+mod app_common;
+
 use std::path::{Path, PathBuf};
 
 use egui_kittest::kittest::Queryable;
@@ -126,7 +128,9 @@ fn opening_a_recent_session_and_forgetting_missing_ones() {
 
 #[test]
 fn the_import_dialog_previews_a_csv_and_imports_it() {
-    let mut h = harness();
+    // A copy: the import is an edit, and edits write a recovery file into the session folder.
+    let copy = app_common::copy_sample("import_dialog");
+    let mut h = harness_with(Settings::default(), Some(copy.path().to_path_buf()));
     apply(&mut h, Command::ShowImportDialog);
     {
         let d = h.state_mut().import_dialog_mut();
@@ -193,8 +197,9 @@ fn a_malformed_csv_shows_its_place_and_changes_nothing() {
 
 #[test]
 fn tiers_export_and_import_through_commands() {
+    let copy = app_common::copy_sample("tiers");
     let dir = tempfile::tempdir().expect("tempdir");
-    let mut h = harness();
+    let mut h = harness_with(Settings::default(), Some(copy.path().to_path_buf()));
     let out = dir.path().join("one.eaf");
     apply(
         &mut h,

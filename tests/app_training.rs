@@ -5,7 +5,8 @@
 //! the app reports the run done, within a generous step bound; nothing here
 //! asserts on time.
 
-use std::path::PathBuf;
+mod app_common;
+
 use std::time::{Duration, Instant};
 
 use egui::Role;
@@ -18,18 +19,17 @@ use grasplab::ui::{browser, GraspApp};
 /// minute of wall time, far more than a small run needs even on a busy machine.
 const MAX_STEPS: usize = 8000;
 
-fn sample() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("sessions/sample")
-}
-
-fn harness() -> Harness<'static, GraspApp> {
-    let dir = sample();
+/// The app on a copy of the sample (adopting a run is an edit, and edits
+/// write a recovery file into the session folder); keep the folder alive.
+fn harness() -> (Harness<'static, GraspApp>, tempfile::TempDir) {
+    let copy = app_common::copy_sample("training");
+    let dir = copy.path().to_path_buf();
     let mut h =
         Harness::builder().with_size(egui::vec2(1400.0, 1000.0)).build_eframe(move |cc| GraspApp::new(cc, Some(&dir)));
     h.run();
     h.get_by_label("Train…").click();
     h.run();
-    h
+    (h, copy)
 }
 
 fn model_set_names(h: &Harness<'_, GraspApp>) -> Vec<String> {
@@ -57,7 +57,7 @@ fn wait_for_run(h: &mut Harness<'_, GraspApp>) -> usize {
 
 #[test]
 fn a_small_run_trains_in_the_background_and_shows_its_results() {
-    let mut h = harness();
+    let (mut h, _copy) = harness();
     let before = model_set_names(&h);
     // A small system: 3 states, 3 passes (penalty tuning stays on: on 8
     // training demonstrations it takes a fraction of a second).
@@ -132,7 +132,7 @@ fn a_small_run_trains_in_the_background_and_shows_its_results() {
 
 #[test]
 fn a_cancelled_run_leaves_the_models_untouched_and_says_so() {
-    let mut h = harness();
+    let (mut h, _copy) = harness();
     let before = model_set_names(&h);
     h.state_mut().training_mut().form.iterations = 400;
     h.get_by_label("Start training").click();
@@ -161,7 +161,7 @@ fn a_cancelled_run_leaves_the_models_untouched_and_says_so() {
 
 #[test]
 fn a_run_without_training_data_is_refused_in_the_window() {
-    let mut h = harness();
+    let (mut h, _copy) = harness();
     let before = model_set_names(&h);
     for u in ["User1", "User2", "User3", "User4"] {
         h.get_by_role_and_label(Role::CheckBox, u).click();
@@ -176,7 +176,7 @@ fn a_run_without_training_data_is_refused_in_the_window() {
 
 #[test]
 fn a_sweep_plots_accuracy_against_states() {
-    let mut h = harness();
+    let (mut h, _copy) = harness();
     set_number(&mut h, "Iterations", 2.0);
     h.get_by_role_and_label(Role::TextInput, "over states").set_text_value_accesskit("2, 4");
     h.run();
