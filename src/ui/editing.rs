@@ -184,13 +184,20 @@ impl GraspApp {
             self.select(n - 1);
         }
         self.edits.push(format!("{prefix}{}", change.what));
+        self.refresh_dirty();
         self.autosave();
         self.set_status(format!("{prefix}{}", change.what), false);
     }
 
-    /// Whether the session has changes that are not saved.
+    /// Whether the session has changes that are not saved. Cached: comparing
+    /// every changed slot with its saved value (a whole imported recording,
+    /// say) is too slow to do on every frame.
     pub fn is_dirty(&self) -> bool {
-        self.loaded.as_ref().is_some_and(|l| self.history.is_dirty(&l.session))
+        self.dirty
+    }
+
+    fn refresh_dirty(&mut self) {
+        self.dirty = self.loaded.as_ref().is_some_and(|l| self.history.is_dirty(&l.session));
     }
 
     /// What Ctrl+Z would undo.
@@ -260,6 +267,7 @@ impl GraspApp {
         }
         let old = std::mem::replace(&mut l.dir, dir.to_path_buf());
         self.history.mark_saved(&l.session);
+        self.dirty = false;
         self.edits.clear();
         let _ = recovery::remove(dir);
         if old != dir {
@@ -322,6 +330,7 @@ impl GraspApp {
                     let _ = recovery::remove(&l.dir);
                 }
                 self.history = super::history::History::new();
+                self.dirty = false;
                 self.edits.clear();
                 self.go_on(what, ctx);
             }

@@ -94,6 +94,8 @@ pub struct GraspApp {
     commands: Vec<Command>,
     /// Undo/redo of the open session's changes.
     history: History,
+    /// Whether the session differs from what was saved (see `is_dirty`).
+    dirty: bool,
     /// What was done since the last save, for the recovery file.
     edits: Vec<String>,
     /// Edits found in a recovery file, offered back.
@@ -162,6 +164,7 @@ impl GraspApp {
             error: None,
             commands: Vec::new(),
             history: History::new(),
+            dirty: false,
             edits: Vec::new(),
             recovery_offer: None,
             recovery_problem: None,
@@ -306,6 +309,7 @@ impl GraspApp {
         self.shortcuts = shortcuts::table_for(&l.session.inventory);
         self.loaded = Some(l);
         self.history = History::new();
+        self.dirty = false;
         self.edits.clear();
         self.recovery_offer = None;
         self.pending = None;
