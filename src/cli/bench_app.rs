@@ -53,6 +53,11 @@ pub struct BenchAppArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Scrub while a training run of the simulated thesis corpus (224
+    /// demonstrations, the thesis system) runs in the background, as the
+    /// training window runs it (issue 6: the app stays responsive meanwhile).
+    #[arg(long)]
+    pub with_training: bool,
 }
 
 /// The zoom levels scrubbed: the whole hour, 10 min, 1 min, 10 s, 1 s.
@@ -110,6 +115,9 @@ pub struct BenchAppReport {
     pub zooms: Vec<ZoomFigures>,
     /// Worker threads available (the machine's load is not measured: say it).
     pub threads: usize,
+    /// With `--with-training`: what trained in the background, and whether it
+    /// was still running when the last frame was measured.
+    pub background_training: Option<String>,
 }
 
 /// Runs the benchmark and prints it.
@@ -356,6 +364,11 @@ pub fn measure(args: &BenchAppArgs) -> Result<BenchAppReport> {
     let timeline_ctx = egui::Context::default();
     let mut zooms = Vec::new();
     let n = args.frames.max(2);
+    // The background run starts after opening, so only the scrub is measured under it.
+    let mut background = match args.with_training {
+        true => Some(start_background_training(args.seed)?),
+        false => None,
+    };
     for &span in &ZOOM_SPANS {
         let span = span.min(duration);
         let (mut ui_t, mut ui_cpu, mut tess_t, mut shapes, mut verts) =
@@ -410,6 +423,12 @@ pub fn measure(args: &BenchAppArgs) -> Result<BenchAppReport> {
             plot_columns,
         });
     }
+    let background_training = background.as_mut().map(|(run, what)| {
+        let running = !run.poll().end.is_some();
+        run.cancel();
+        run.wait();
+        format!("{what}; still running at the last frame: {}", if running { "yes" } else { "no (finished early)" })
+    });
     let loaded = app.session().context("the session closed")?;
     let demo = &loaded.session.demonstrations[0];
     Ok(BenchAppReport {
@@ -424,7 +443,29 @@ pub fn measure(args: &BenchAppArgs) -> Result<BenchAppReport> {
         open_ms: load_ms + select_ms + first_frame_ms,
         zooms,
         threads: rayon::current_num_threads(),
+        background_training,
     })
+}
+
+/// Starts the training window's runner on the simulated thesis corpus with
+/// the thesis system; returns it and what it trains.
+fn start_background_training(seed: u64) -> Result<(crate::ui::training_run::TrainingRun, String)> {
+    use crate::ui::training_run::{RunRequest, TrainingRun};
+    let session = crate::sim::corpus::simulate_session(&CorpusConfig::thesis(seed), "thesis")?;
+    let request = RunRequest {
+        name: "background".into(),
+        spec: crate::experiment::pipeline::TrainSpec::thesis(),
+        sweep: Vec::new(),
+        train_ids: session.split.train.clone(),
+        test_ids: session.split.test.clone(),
+    };
+    let what = format!(
+        "a training run of the thesis corpus ({} train, {} test demonstrations) in the background",
+        request.train_ids.len(),
+        request.test_ids.len()
+    );
+    let run = TrainingRun::start(std::sync::Arc::new(session), request)?;
+    Ok((run, what))
 }
 
 /// The report as text.
@@ -479,6 +520,9 @@ pub fn render(r: &BenchAppReport) -> String {
             z.plot_columns,
         );
     }
+    if let Some(b) = &r.background_training {
+        s += &format!("while scrubbing: {b}\n");
+    }
     s
 }
 
@@ -522,7 +566,15 @@ mod tests {
 
     #[test]
     fn the_benchmark_runs_headless_and_plots_at_most_a_point_per_column() {
-        let args = BenchAppArgs { seconds: 60.0, frames: 3, width: 1000.0, height: 800.0, seed: 2, json: false };
+        let args = BenchAppArgs {
+            seconds: 60.0,
+            frames: 3,
+            width: 1000.0,
+            height: 800.0,
+            seed: 2,
+            json: false,
+            with_training: false,
+        };
         let r = measure(&args).expect("the benchmark runs");
         assert_eq!(r.demo_frames, 6_000);
         assert_eq!(r.zooms.len(), ZOOM_SPANS.len());
