@@ -290,22 +290,8 @@ pub fn timeline_shape_count(
         timeline::Tier { name: "hypothesis", segments: demo.hypothesis.as_ref().map(|h| h.segments.as_slice()) },
         timeline::Tier { name: "reference", segments: demo.reference.as_deref() },
     ];
-    // The errors of the hour, as the app passes them (sorted by time).
-    let mut errors: Vec<timeline::ErrorMark> = loaded
-        .errors
-        .get(&demo.id)
-        .map(|errs| {
-            errs.iter()
-                .filter_map(|e| {
-                    let spans = [e.reference_span, e.hypothesis_span];
-                    let s0 = spans.iter().flatten().map(|s| s.0).min()?;
-                    let s1 = spans.iter().flatten().map(|s| s.1).max()?;
-                    Some(timeline::ErrorMark { kind: e.kind, span: (s0, s1) })
-                })
-                .collect()
-        })
-        .unwrap_or_default();
-    errors.sort_by_key(|e| e.span.0);
+    // The errors of the hour, as the app passes them.
+    let errors = crate::ui::inspector::marks_of(loaded, 0);
     let timeline_input = timeline::TimelineInput {
         axis,
         inventory: &loaded.session.inventory,

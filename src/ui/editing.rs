@@ -147,26 +147,28 @@ impl GraspApp {
     }
 
     pub(super) fn undo(&mut self) {
-        let Some(l) = &mut self.loaded else { return };
-        match self.history.undo(&mut l.session) {
-            Ok(Some(c)) => {
-                let c = c.clone();
-                self.after_change(&c, "Undid: ");
-            }
-            Ok(None) => self.set_status("Nothing to undo", false),
-            Err(e) => self.set_status(format!("Cannot undo: {e}"), true),
-        }
+        self.step(false);
     }
 
     pub(super) fn redo(&mut self) {
+        self.step(true);
+    }
+
+    /// Undo (backward) or redo (forward) one change.
+    fn step(&mut self, forward: bool) {
         let Some(l) = &mut self.loaded else { return };
-        match self.history.redo(&mut l.session) {
+        let (result, done, verb) = if forward {
+            (self.history.redo(&mut l.session), "Redid: ", "redo")
+        } else {
+            (self.history.undo(&mut l.session), "Undid: ", "undo")
+        };
+        match result {
             Ok(Some(c)) => {
                 let c = c.clone();
-                self.after_change(&c, "Redid: ");
+                self.after_change(&c, done);
             }
-            Ok(None) => self.set_status("Nothing to redo", false),
-            Err(e) => self.set_status(format!("Cannot redo: {e}"), true),
+            Ok(None) => self.set_status(format!("Nothing to {verb}"), false),
+            Err(e) => self.set_status(format!("Cannot {verb}: {e}"), true),
         }
     }
 

@@ -77,6 +77,23 @@ pub fn all_errors(loaded: &LoadedSession) -> Vec<Located<'_>> {
     out
 }
 
+/// The error markers of demonstration `demo` for the timeline, in time order.
+pub fn marks_of(loaded: &LoadedSession, demo: usize) -> Vec<super::timeline::ErrorMark> {
+    let Some(d) = loaded.session.demonstrations.get(demo) else { return Vec::new() };
+    let mut marks: Vec<super::timeline::ErrorMark> = loaded
+        .errors
+        .get(&d.id)
+        .into_iter()
+        .flatten()
+        .filter_map(|record| {
+            let span = Located { demo, record }.span()?;
+            Some(super::timeline::ErrorMark { kind: record.kind, span })
+        })
+        .collect();
+    marks.sort_by_key(|e| e.span.0);
+    marks
+}
+
 /// The short name of a kind.
 pub fn kind_name(kind: ErrorKind) -> &'static str {
     match kind {

@@ -689,19 +689,7 @@ impl GraspApp {
                 },
                 timeline::Tier { name: "reference", segments: demo.reference.as_deref() },
             ];
-            let mut errors: Vec<timeline::ErrorMark> = loaded
-                .errors
-                .get(&demo.id)
-                .map(|errs| {
-                    errs.iter()
-                        .filter_map(|e| {
-                            let l = inspector::Located { demo: self.selected, record: e };
-                            l.span().map(|span| timeline::ErrorMark { kind: e.kind, span })
-                        })
-                        .collect()
-                })
-                .unwrap_or_default();
-            errors.sort_by_key(|e| e.span.0);
+            let errors = inspector::marks_of(loaded, self.selected);
             let highlight = self.highlight.as_ref().filter(|(d, _)| *d == demo.id).map(|(_, s)| *s);
             let input = timeline::TimelineInput {
                 axis: &self.axis,
