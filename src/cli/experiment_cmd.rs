@@ -12,6 +12,10 @@ pub enum Which {
     /// Adapting the multi-user system to a new user (issue 14): 0-10
     /// demonstrations, MAP and MLLR, supervised and unsupervised.
     Adaptation,
+    /// The default recipe on simulated gloves that are not the thesis's
+    /// (fingertip force sensors with baselines, gaps, one file per grasp, no
+    /// release, no contact sensors), beside a linear classifier (issue 17).
+    Gloves,
 }
 
 /// `grasplab experiment`.
@@ -42,8 +46,10 @@ pub struct ExperimentArgs {
 
 /// Runs `experiment`.
 pub fn run(a: &ExperimentArgs) -> Result<()> {
-    if a.which == Which::Adaptation {
-        return adaptation(a);
+    match a.which {
+        Which::Adaptation => return adaptation(a),
+        Which::Gloves => return gloves(a),
+        Which::Thesis => {}
     }
     let cfg = if a.quick { ThesisConfig::quick(a.seed) } else { ThesisConfig::thesis(a.seed) };
     let runs = cfg.corpus.users * 4 + cfg.max_iterations + 4 + cfg.state_sweep.len().saturating_sub(1);
@@ -87,4 +93,11 @@ fn adaptation(a: &ExperimentArgs) -> Result<()> {
         cfg.targets = (0..cfg.corpus.users).collect();
     }
     with_progress(1 + 3 * cfg.targets.len() as u64, "training runs and users", a.json, |tick| run(&cfg, tick), markdown)
+}
+
+/// Runs `experiment gloves`.
+fn gloves(a: &ExperimentArgs) -> Result<()> {
+    use crate::experiment::gloves::{markdown, run, scenarios, training_runs};
+    let sc = scenarios(a.seed, a.quick);
+    with_progress(training_runs(&sc) as u64, "training runs", a.json, |tick| run(&sc, tick), markdown)
 }

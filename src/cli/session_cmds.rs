@@ -261,9 +261,8 @@ pub fn spec_from(o: &TrainOptions, session: &Session, demos: &[&crate::data::Dem
             f
         }
     };
-    let mut spec = TrainSpec::with_features(features);
     // The grammar is built from the trained classes unless a file gives it.
-    spec.grammar = String::new();
+    let mut spec = pipeline::recipe::default_spec(features, mask);
     if !o.classes.is_empty() {
         spec.classes = Some(o.classes.clone());
     }
@@ -277,32 +276,25 @@ pub fn spec_from(o: &TrainOptions, session: &Session, demos: &[&crate::data::Dem
     spec.topologies = topo;
     spec.mixtures = o.mixtures.unwrap_or(1);
     // What is not given is chosen per model on held-out training demonstrations.
-    if o.states.is_none() || o.mixtures.is_none() {
+    spec.shapes = if o.states.is_none() || o.mixtures.is_none() {
         let search = pipeline::shape::ShapeSearch::default();
-        spec.shapes = Some(pipeline::shape::ShapeSearch {
+        Some(pipeline::shape::ShapeSearch {
             states: o.states.map_or(search.states, |n| vec![n]),
             mixtures: o.mixtures.map_or(search.mixtures, |n| vec![n]),
             ..search
-        });
-    }
+        })
+    } else {
+        None
+    };
     spec.iterations = o.iterations;
     spec.prep.garbage_between_pairs = !o.no_garbage;
     spec.prep.garbage_at_ends = !o.no_garbage_at_ends && !o.no_garbage;
     spec.init = o.init.into();
-    // A flat start sets GARBAGE's states apart (k-means of its aligned frames
-    // after 4 passes), which HCompV and HERest leave identical.
-    spec.symmetry = crate::model::train::SymmetryBreak::default();
     spec.reest.beam = o.beam;
     if let Some(p) = o.penalty {
         spec.tune_penalty = false;
         spec.decode.insertion_penalty = p;
     }
-    // Choosing the penalty on the whole training split: on 32 demonstrations
-    // the choice swung between -400 and -800 with the subset.
-    spec.tuning_demos = usize::MAX;
-    // The mask travels with the model set, so a later change of the
-    // session's mask does not change what these models read.
-    spec.mask = Some(mask);
     if let Some(path) = &o.grammar {
         let text = std::fs::read_to_string(path).with_context(|| format!("reading the grammar {}", path.display()))?;
         let inv = &session.inventory;

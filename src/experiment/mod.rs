@@ -2,5 +2,6 @@
 //! shared [`crate::pipeline`].
 
 pub mod adaptation;
+pub mod gloves;
 pub mod report;
 pub mod thesis;

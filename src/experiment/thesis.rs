@@ -151,12 +151,12 @@ fn spec(features: FeatureSet, cfg: &ThesisConfig) -> TrainSpec {
 /// built from the trained classes, the session's mask stored with the models.
 fn recipe_spec(session: &Session, cfg: &ThesisConfig) -> TrainSpec {
     let (features, _) = pipeline::recipe::features_for(session, &session.mask);
-    let mut s = spec(features, cfg);
-    s.init = pipeline::InitMode::Auto;
-    s.symmetry = crate::model::train::SymmetryBreak::default();
-    s.shapes = Some(pipeline::shape::ShapeSearch::default());
-    s.grammar = String::new();
-    s.mask = Some(session.mask.clone());
+    let mut s = pipeline::recipe::default_spec(features, session.mask.clone());
+    s.iterations = cfg.iterations;
+    s.topologies = TopologyConfig::with_states(cfg.states);
+    // The thesis experiments tune the penalty on 32 training demonstrations
+    // per candidate, like every other row of the tables.
+    s.tuning_demos = pipeline::TUNING_DEMOS;
     s
 }
 

@@ -68,6 +68,11 @@ impl ObsMatrix {
         &self.data[t * self.dim..(t + 1) * self.dim]
     }
 
+    /// Frame `t`, to change in place (a feature normalisation).
+    pub fn frame_mut(&mut self, t: usize) -> &mut [f64] {
+        &mut self.data[t * self.dim..(t + 1) * self.dim]
+    }
+
     /// Iterates over frames.
     pub fn frames(&self) -> impl Iterator<Item = &[f64]> {
         self.data.chunks_exact(self.dim.max(1))

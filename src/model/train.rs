@@ -1045,12 +1045,16 @@ pub fn bootstrap(
     let flat = flat_start(inventory, topologies, examples, floor_fraction)?;
     let mut set = flat.clone();
     let by_model = segments_by_model(&set, examples);
+    // Models no transcription names keep the flat start without a note: they
+    // are not part of this task (a few-object task among 14 classes).
+    let used: std::collections::BTreeSet<String> =
+        examples.iter().flat_map(|e| prep.apply(e.labels, inventory)).collect();
     let mut notes = Vec::new();
     for (m, segs) in by_model.iter().enumerate() {
         if control.cancelled() {
             return Ok(Outcome::Cancelled(flat, TrainReport::default()));
         }
-        if !init_model_from_segments(&mut set, m, segs, examples, 20) {
+        if !init_model_from_segments(&mut set, m, segs, examples, 20) && used.contains(&set.models[m].name) {
             notes.push(format!(
                 "model {} has no segment long enough for its {} emitting states: it keeps the flat start",
                 set.models[m].name,

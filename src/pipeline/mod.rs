@@ -10,6 +10,7 @@ pub mod baseline;
 pub mod recipe;
 pub mod shape;
 pub mod task;
+pub mod user_norm;
 
 use crate::data::{extract, Demonstration, FeatureConfig, FeatureSet, ModelSetRecord, SensorMask, Session};
 use crate::model::decode::{decode, force_align, DecodeConfig, Decoded};
@@ -102,6 +103,11 @@ pub struct TrainSpec {
     /// fast, `grasplab train` the whole split.
     #[serde(default = "default_tuning_demos")]
     pub tuning_demos: usize,
+    /// Per-user mean normalisation of the hand angles ([`user_norm`]): an
+    /// empty one asks for it and training fits it; `None` (the thesis, and
+    /// model sets stored without it) normalises nothing.
+    #[serde(default)]
+    pub user_norm: Option<user_norm::UserNorm>,
     /// Set when these models were adapted to one user from another model set
     /// ([`adapt::adapt_to_user`]); model sets stored without it were trained.
     #[serde(default)]
@@ -154,6 +160,7 @@ impl TrainSpec {
             classes: None,
             tune_penalty: true,
             tuning_demos: TUNING_DEMOS,
+            user_norm: None,
             adapted: None,
         }
     }
@@ -252,10 +259,18 @@ impl TrainedModels {
 }
 
 /// The features of one demonstration under a spec.
+/// With a fitted [`user_norm::UserNorm`] the hand angles are shifted by the
+/// user's offset (estimated from the session's recordings of a user the
+/// models never saw; [`user_norm::spec_for`] does that once for many).
 pub fn features_of(session: &Session, demo: &Demonstration, spec: &TrainSpec) -> Result<ObsMatrix> {
     let mask = spec.mask.as_ref().unwrap_or(&session.mask);
     let cal = session.calibration_for(&demo.user);
-    Ok(extract(demo, &session.profile, &cal, mask, &spec.features)?.obs)
+    let mut obs = extract(demo, &session.profile, &cal, mask, &spec.features)?.obs;
+    if let Some(norm) = spec.user_norm.as_ref().filter(|n| n.is_fitted()) {
+        let offset = norm.offset_for(session, &demo.user, spec)?;
+        norm.apply(&mut obs, &offset);
+    }
+    Ok(obs)
 }
 
 /// The time-aligned segments of a demonstration to learn from or score
@@ -283,6 +298,18 @@ pub fn train(
     if train.is_empty() {
         bail!("no training demonstrations (is the train split empty, or does the filter match nothing?)");
     }
+    // The normalisation is fitted once, on the whole training set, before
+    // the shape search splits it.
+    let fitted;
+    let spec = match &spec.user_norm {
+        Some(n) if !n.is_fitted() => {
+            let mut s = spec.clone();
+            s.user_norm = Some(user_norm::UserNorm::fit(session, train, spec)?);
+            fitted = s;
+            &fitted
+        }
+        _ => spec,
+    };
     if let Some(search) = &spec.shapes {
         let (chosen, note) = shape::choose(session, train, spec, search, control)?;
         let (mut tm, cancelled) = train_shaped(session, train, &chosen, name, control)?;
@@ -364,6 +391,9 @@ fn train_shaped(
         anyhow!("training produced invalid models ({e}); nothing was saved, the previous models are unchanged")
     })?;
     report.notes.extend(input_notes);
+    if let Some(norm) = spec.user_norm.as_ref().filter(|n| n.is_fitted()) {
+        report.notes.push(norm.note());
+    }
     let mut tm = TrainedModels { name: name.to_string(), spec: spec.clone(), models, report };
     let (grammar, note) = task_grammar(session, train, spec)?;
     tm.spec.grammar = grammar;
@@ -595,10 +625,11 @@ pub fn network(tm: &TrainedModels) -> Result<Network> {
 /// Recognises demonstrations (in parallel); one result per demonstration.
 pub fn recognize(session: &Session, tm: &TrainedModels, demos: &[&Demonstration]) -> Result<Vec<Decoded>> {
     let net = network(tm)?;
+    let spec = user_norm::spec_for(session, &tm.spec, demos)?;
     demos
         .par_iter()
         .map(|d| {
-            let obs = features_of(session, d, &tm.spec)?;
+            let obs = features_of(session, d, &spec)?;
             decode(&tm.models, &net, &obs, &tm.spec.decode).with_context(|| format!("recognising {}", d.id))
         })
         .collect()
@@ -607,10 +638,11 @@ pub fn recognize(session: &Session, tm: &TrainedModels, demos: &[&Demonstration]
 /// Forced alignment of each demonstration's transcription (prepared as for
 /// training, so GARBAGE and SIL get their own segments).
 pub fn align(session: &Session, tm: &TrainedModels, demos: &[&Demonstration]) -> Result<Vec<Decoded>> {
+    let spec = user_norm::spec_for(session, &tm.spec, demos)?;
     demos
         .par_iter()
         .map(|d| {
-            let obs = features_of(session, d, &tm.spec)?;
+            let obs = features_of(session, d, &spec)?;
             let labels = tm.spec.prep.apply(&d.transcription, &tm.models.inventory);
             force_align(&tm.models, &labels, &obs).with_context(|| format!("aligning {}", d.id))
         })

@@ -39,6 +39,32 @@ pub fn features_for(session: &Session, mask: &SensorMask) -> (FeatureSet, String
     }
 }
 
+/// `grasplab train`'s recipe without options, for a feature preset (usually
+/// [`features_for`]'s) and the mask to store with the models: initialisation
+/// from the data ([`resolve_start`]), GARBAGE's states set apart by k-means,
+/// states and mixtures chosen on held-out training demonstrations
+/// ([`super::shape`]), the grammar built from the trained classes, the
+/// insertion penalty tuned on the whole training split.
+pub fn default_spec(features: FeatureSet, mask: SensorMask) -> TrainSpec {
+    let mut spec = TrainSpec::with_features(features);
+    spec.grammar = String::new();
+    spec.init = InitMode::Auto;
+    spec.shapes = Some(super::shape::ShapeSearch::default());
+    // A flat start sets GARBAGE's states apart (k-means of its aligned frames
+    // after 4 passes), which HCompV and HERest leave identical.
+    spec.symmetry = crate::model::train::SymmetryBreak::default();
+    // Choosing the penalty on the whole training split: on 32 demonstrations
+    // the choice swung between -400 and -800 with the subset.
+    spec.tuning_demos = usize::MAX;
+    // Hands differ by a constant offset per joint: each user's mean posture
+    // is moved onto the training users' mean (fitted at training).
+    spec.user_norm = Some(super::user_norm::UserNorm::default());
+    // The mask travels with the model set, so a later change of the
+    // session's mask does not change what these models read.
+    spec.mask = Some(mask);
+    spec
+}
+
 /// Where the time-aligned segments of a bootstrap come from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LabelSource {
@@ -49,7 +75,8 @@ pub enum LabelSource {
     ReferenceOrTruth,
     /// The reference labels only.
     Reference,
-    /// Segments made from the tactile contacts.
+    /// Segments made from the tactile contacts, or the reference labels
+    /// where a demonstration has them.
     Contacts,
 }
 
@@ -78,8 +105,18 @@ impl Start {
     }
 }
 
-/// A bootstrap needs segments for at least this share of the training demonstrations.
+/// Reference labels on at least this share of the training demonstrations
+/// are used alone; with fewer, the others get segments from their contacts.
 const MIN_LABELLED_SHARE: f64 = 0.5;
+
+/// A bootstrap from labels of mixed origin needs segments for at least this
+/// share of the training demonstrations (and two of them): the rest take part
+/// in the embedded passes, and models the labels miss (a grasp no contact
+/// sensor sees) start from a flat-start training (`bootstrap_with_fallback`).
+/// On the simulated fingertip glove with a gappy driver, contacts labelled 12
+/// of 30 training recordings (the adduction grasp touches no fingertip): at
+/// the old rule (half) the whole set started flat.
+const MIN_MIXED_SHARE: f64 = 0.25;
 
 /// Resolves the spec's initialisation for these training demonstrations.
 pub fn resolve_start(session: &Session, train: &[&Demonstration], spec: &TrainSpec) -> Start {
@@ -109,13 +146,17 @@ pub fn resolve_start(session: &Session, train: &[&Demonstration], spec: &TrainSp
             }
             let mask = spec.mask.as_ref().unwrap_or(&session.mask);
             let params = ContactParams::default();
+            let mut why_not: std::collections::BTreeMap<String, usize> = std::collections::BTreeMap::new();
             let made: Vec<Option<Vec<Segment>>> = if session.profile.pad_channels().is_empty() {
-                vec![None; train.len()]
+                train.iter().map(|d| d.reference.clone()).collect()
             } else {
                 train
                     .iter()
                     .map(|d| {
-                        reference_with_report(
+                        if let Some(r) = &d.reference {
+                            return Some(r.clone());
+                        }
+                        let labels = reference_with_report(
                             &d.raw,
                             &d.timestamps,
                             &d.transcription,
@@ -123,21 +164,37 @@ pub fn resolve_start(session: &Session, train: &[&Demonstration], spec: &TrainSp
                             mask,
                             &session.inventory,
                             &params,
-                        )
-                        .segments
-                        .ok()
+                        );
+                        if let Err(e) = &labels.segments {
+                            *why_not.entry(e.to_string()).or_default() += 1;
+                        }
+                        labels.segments.ok()
                     })
                     .collect()
             };
-            let labelled = made.iter().filter(|s| s.is_some()).count();
-            if labelled as f64 / n as f64 >= MIN_LABELLED_SHARE {
+            let labelled = made.iter().filter(|s| s.is_some()).count() - with_ref;
+            let reasons = if why_not.is_empty() {
+                String::new()
+            } else {
+                let mut v: Vec<(String, usize)> = why_not.into_iter().collect();
+                v.sort_by(|a, b| b.1.cmp(&a.1));
+                let shown: Vec<String> = v.iter().take(3).map(|(w, n)| format!("{n}x {w}")).collect();
+                format!(" (not labelled: {})", shown.join("; "))
+            };
+            let total = labelled + with_ref;
+            if total >= 2 && total as f64 / n as f64 >= MIN_MIXED_SHARE {
+                let refs = if with_ref == 0 {
+                    "no reference labels".to_string()
+                } else {
+                    format!("and the reference labels of {with_ref}")
+                };
                 Start {
                     mode: InitMode::Bootstrap,
                     source: LabelSource::Contacts,
                     made,
                     note: format!(
                         "bootstrap from segments made from the tactile contacts of {labelled} of {} training \
-                         demonstrations (no reference labels; HInit, HRest), then embedded Baum-Welch",
+                         demonstrations{reasons} ({refs}; HInit, HRest), then embedded Baum-Welch",
                         train.len()
                     ),
                 }
@@ -150,7 +207,7 @@ pub fn resolve_start(session: &Session, train: &[&Demonstration], spec: &TrainSp
             } else {
                 flat(format!(
                     "flat start from transcriptions: {with_ref} of {} training demonstrations have reference labels \
-                     and contacts labelled only {labelled}",
+                     and contacts labelled only {labelled}{reasons}",
                     train.len()
                 ))
             }

@@ -132,6 +132,9 @@ pub struct CorpusConfig {
     pub artefacts: GloveArtefacts,
     /// The glove recorded with.
     pub glove: GloveLayout,
+    /// The grasp classes the label sets draw from (thesis: all 14 of
+    /// Kamakura's); a task with a few objects uses a few of them.
+    pub classes: &'static [&'static str],
 }
 
 impl CorpusConfig {
@@ -151,6 +154,7 @@ impl CorpusConfig {
             contact_model: ContactModel::default(),
             artefacts: GloveArtefacts::none(),
             glove: GloveLayout::Thesis,
+            classes: &GRASPS,
         }
     }
 
@@ -271,8 +275,9 @@ pub fn simulate_corpus(config: &CorpusConfig) -> DataResult<Corpus> {
         let calibration = Calibration::from_poses(&profile, &poses.flat, &poses.circle)?;
         let mut lrng = ChaCha8Rng::seed_from_u64(stream_seed(config.seed, TAG_LABELS + u as u64, 0));
         let n_train = config.train_per_user.min(config.demos_per_user);
-        let train = plan_label_set(&mut lrng, n_train, config.grasps_per_demo);
-        let test = plan_label_set(&mut lrng, config.demos_per_user - n_train, config.grasps_per_demo);
+        let train = plan_label_set_of(&mut lrng, config.classes, n_train, config.grasps_per_demo);
+        let test =
+            plan_label_set_of(&mut lrng, config.classes, config.demos_per_user - n_train, config.grasps_per_demo);
         // Record train and test demonstrations alternately, so both sets see
         // the same sensor degradation and the same fatigue.
         let (mut ti, mut si) = (train.iter(), test.iter());
@@ -395,10 +400,16 @@ fn transcription_of(grasps: &[&str]) -> Vec<String> {
 /// demonstration, and no two demonstrations with the same sequence when the
 /// set is large enough to avoid it.
 pub fn plan_label_set<R: Rng>(rng: &mut R, n: usize, k: usize) -> Vec<Vec<&'static str>> {
-    let k = k.min(GRASPS.len());
+    plan_label_set_of(rng, &GRASPS, n, k)
+}
+
+/// [`plan_label_set`] over the given classes (all of them when empty).
+pub fn plan_label_set_of<R: Rng>(rng: &mut R, classes: &[&'static str], n: usize, k: usize) -> Vec<Vec<&'static str>> {
+    let classes: &[&'static str] = if classes.is_empty() { &GRASPS } else { classes };
+    let k = k.min(classes.len());
     let mut tokens: Vec<&'static str> = Vec::with_capacity(n * k);
     while tokens.len() < n * k {
-        let mut cycle = GRASPS.to_vec();
+        let mut cycle = classes.to_vec();
         cycle.shuffle(rng);
         tokens.extend(cycle.into_iter().take(n * k - tokens.len()));
     }

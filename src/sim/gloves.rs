@@ -16,6 +16,9 @@ pub enum GloveLayout {
     /// Two bend sensors per digit (thumb MPJ and IJ; finger MPJ and PIJ) and a
     /// force-sensing resistor on each fingertip: 15 channels.
     BendTip,
+    /// The same two bend sensors per digit and no contact sensor at all (a
+    /// glove that records hand angles only): 10 channels.
+    Bend,
 }
 
 /// Bend-sensor resolution of the two-per-finger glove: 12 bits, as 5DT
@@ -35,7 +38,8 @@ impl GloveLayout {
     pub fn profile(self) -> DeviceProfile {
         match self {
             GloveLayout::Thesis => DeviceProfile::cyberglove18_tactile16(),
-            GloveLayout::BendTip => bend_tip_profile(),
+            GloveLayout::BendTip => bend_tip_profile(true),
+            GloveLayout::Bend => bend_tip_profile(false),
         }
     }
 
@@ -43,12 +47,14 @@ impl GloveLayout {
     pub fn sensing(self) -> PadSensing {
         match self {
             GloveLayout::Thesis => PadSensing::pps(),
-            GloveLayout::BendTip => PadSensing::Force { full_scale_n: FSR402_FULL_SCALE_N },
+            // The bend-only glove has no pads; its sensing is never asked for.
+            GloveLayout::BendTip | GloveLayout::Bend => PadSensing::Force { full_scale_n: FSR402_FULL_SCALE_N },
         }
     }
 }
 
-fn bend_tip_profile() -> DeviceProfile {
+/// The two-bend-sensors-per-digit glove, with a fingertip FSR per digit when `tips`.
+fn bend_tip_profile(tips: bool) -> DeviceProfile {
     // Thumb-index circle pose angles as in the CyberGlove profile (thesis 4.3.1).
     let joints: [(Dof, &str, f64); 10] = [
         (Dof::ThumbMpj, "thumb_mpj", 20.0),
@@ -79,7 +85,9 @@ fn bend_tip_profile() -> DeviceProfile {
             place: Place::Joint { dof },
         })
         .collect();
-    for tip in ["thumb_tip", "index_tip", "middle_tip", "ring_tip", "pinkie_tip"] {
+    let tip_names: &[&str] =
+        if tips { &["thumb_tip", "index_tip", "middle_tip", "ring_tip", "pinkie_tip"] } else { &[] };
+    for &tip in tip_names {
         channels.push(ChannelDef {
             name: format!("fsr_{tip}"),
             kind: ChannelKind::TactilePad,
@@ -95,14 +103,16 @@ fn bend_tip_profile() -> DeviceProfile {
             place: Place::Pad { anchor: tip.into() },
         });
     }
-    DeviceProfile {
-        name: "sim_bend10_fsr5".into(),
-        description: "Simulated glove: two bend sensors per digit (12-bit) and a force-sensing resistor on each \
-                      fingertip (Interlink FSR 402 class, 0.2-20 N, 10-bit A/D)."
-            .into(),
-        frame_rate_hz: 100.0,
-        channels,
-    }
+    let (name, description) = if tips {
+        (
+            "sim_bend10_fsr5",
+            "Simulated glove: two bend sensors per digit (12-bit) and a force-sensing resistor on each fingertip \
+             (Interlink FSR 402 class, 0.2-20 N, 10-bit A/D).",
+        )
+    } else {
+        ("sim_bend10", "Simulated glove: two bend sensors per digit (12-bit), no contact sensors.")
+    };
+    DeviceProfile { name: name.into(), description: description.into(), frame_rate_hz: 100.0, channels }
 }
 
 #[cfg(test)]
@@ -117,5 +127,14 @@ mod tests {
         assert_eq!(p.pad_channels().len(), 5);
         assert_eq!(p.used_angle_channels().len(), 10);
         assert!(p.channel_of_pad("index_tip").is_some());
+    }
+
+    #[test]
+    fn the_bend_only_profile_has_ten_angle_channels_and_no_pads() {
+        let p = GloveLayout::Bend.profile();
+        assert_eq!(p.validate(), Ok(()));
+        assert_eq!(p.channel_count(), 10);
+        assert!(p.pad_channels().is_empty());
+        assert_eq!(p.used_angle_channels().len(), 10);
     }
 }
