@@ -79,12 +79,16 @@ fn non_finite_raw_values_are_refused_with_their_place() {
 fn custom_configurations_follow_block_order_and_window() {
     let p = DeviceProfile::cyberglove18_tactile16();
     let demo = ramp_demo(&p, 10);
-    let cfg = FeatureConfig { blocks: vec![FeatureBlock::TacMax, FeatureBlock::AngDiff], delta_window: 3 };
+    let cfg = FeatureConfig {
+        blocks: vec![FeatureBlock::TacMax, FeatureBlock::AngDiff],
+        delta_window: 3,
+        pad_baseline: false,
+    };
     let f =
         extract(&demo, &p, &Calibration::nominal(&p), &SensorMask::from_names(["index_mpj"]), &cfg).expect("features");
     assert_eq!(f.names[0], "tac_max");
     assert_eq!(f.obs.dim(), 1 + 15);
     assert!(!f.names.iter().any(|n| n == "d_index_mpj"));
-    let empty = FeatureConfig { blocks: vec![], delta_window: 2 };
+    let empty = FeatureConfig { blocks: vec![], delta_window: 2, pad_baseline: false };
     assert!(extract(&demo, &p, &Calibration::nominal(&p), &SensorMask::none(), &empty).is_err());
 }

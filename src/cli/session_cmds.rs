@@ -48,6 +48,41 @@ pub struct SimulateArgs {
     /// Overwrite an existing session, or write into a folder that holds other files.
     #[arg(long)]
     pub force: bool,
+    /// The glove: the thesis's CyberGlove with 16 pads, two bend sensors per
+    /// digit with a force sensor on each fingertip, or the bend sensors alone.
+    #[arg(long, value_enum, default_value = "thesis")]
+    pub glove: GloveChoice,
+    /// Grasp classes the tasks draw from (comma-separated Kamakura names;
+    /// default: all 14).
+    #[arg(long, value_delimiter = ',')]
+    pub classes: Vec<String>,
+    /// Grasps per demonstration.
+    #[arg(long, default_value_t = 3)]
+    pub grasps: usize,
+    /// What real gloves do: contact sensors resting at 10-30 % of their range,
+    /// one stuck channel, drift, users 20-30 deg apart per joint.
+    #[arg(long)]
+    pub real_glove: bool,
+    /// A driver that pauses 0.3-1 s every 1-2 s (about 30 % of the time missing).
+    #[arg(long)]
+    pub gaps: bool,
+    /// One recording per grasp instead of one per task.
+    #[arg(long)]
+    pub per_grasp_files: bool,
+    /// Recordings end while the last grasp is held (no release).
+    #[arg(long)]
+    pub no_release: bool,
+}
+
+/// The simulated gloves, on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum GloveChoice {
+    /// The thesis's 18-sensor CyberGlove over 16 capacitive pads.
+    Thesis,
+    /// Two bend sensors per digit and a force-sensing resistor per fingertip.
+    BendTip,
+    /// Two bend sensors per digit, no contact sensors.
+    Bend,
 }
 
 /// Runs `simulate`.
@@ -56,13 +91,42 @@ pub fn simulate(a: &SimulateArgs) -> Result<()> {
     if a.users == 0 || a.demos == 0 {
         bail!("--users and --demos must be at least 1");
     }
+    if a.grasps == 0 {
+        bail!("--grasps must be at least 1");
+    }
+    let mut classes = Vec::new();
+    for c in &a.classes {
+        match crate::sim::postures::GRASPS.iter().find(|g| g.eq_ignore_ascii_case(c)) {
+            Some(g) => classes.push(*g),
+            None => bail!(
+                "--classes: the simulator has no grasp {c:?} (it has: {})",
+                crate::sim::postures::GRASPS.join(", ")
+            ),
+        }
+    }
+    let glove = match a.glove {
+        GloveChoice::Thesis => crate::sim::GloveLayout::Thesis,
+        GloveChoice::BendTip => crate::sim::GloveLayout::BendTip,
+        GloveChoice::Bend => crate::sim::GloveLayout::Bend,
+    };
+    let mut artefacts =
+        if a.real_glove { crate::sim::GloveArtefacts::real_glove() } else { crate::sim::GloveArtefacts::none() };
+    artefacts.gaps = a.gaps.then(crate::sim::StreamGaps::flaky_driver);
+    artefacts.per_grasp_files = a.per_grasp_files;
+    artefacts.no_release = a.no_release;
+    let thesis_glove = glove == crate::sim::GloveLayout::Thesis;
     let cfg = CorpusConfig {
         users: a.users,
         demos_per_user: a.demos,
         train_per_user: a.train.min(a.demos),
-        degradation: !a.no_degradation,
+        grasps_per_demo: a.grasps,
+        // The fragile pads that degrade are the thesis glove's.
+        degradation: !a.no_degradation && thesis_glove,
         loose_user: (a.users >= 4).then_some(3),
         careful_user: (a.users >= 3).then_some(2),
+        glove,
+        classes: if classes.is_empty() { crate::sim::postures::GRASPS.to_vec() } else { classes },
+        artefacts,
         ..CorpusConfig::thesis(a.seed)
     };
     let start = Instant::now();
@@ -157,6 +221,11 @@ pub struct TrainOptions {
     /// Leave the session's sensor mask off (use every sensor).
     #[arg(long)]
     pub no_mask: bool,
+    /// Do not normalise the hand angles per user (by default each user's mean
+    /// posture is moved onto the training users' mean: hands differ by a
+    /// constant offset per joint).
+    #[arg(long)]
+    pub no_user_norm: bool,
     /// Forward-backward pruning beam (default: none).
     #[arg(long)]
     pub beam: Option<f64>,
@@ -290,6 +359,9 @@ pub fn spec_from(o: &TrainOptions, session: &Session, demos: &[&crate::data::Dem
     spec.prep.garbage_between_pairs = !o.no_garbage;
     spec.prep.garbage_at_ends = !o.no_garbage_at_ends && !o.no_garbage;
     spec.init = o.init.into();
+    if o.no_user_norm {
+        spec.user_norm = None;
+    }
     spec.reest.beam = o.beam;
     if let Some(p) = o.penalty {
         spec.tune_penalty = false;

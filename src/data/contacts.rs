@@ -584,6 +584,15 @@ pub fn estimate_level(values: &[f64], window: usize, quiet_fraction: f64) -> Opt
     Some(PadLevel { baseline: median_of(&mut meds)?, noise: median_of(&mut sds)?.max(NOISE_FLOOR) })
 }
 
+/// A pad's rest level in one recording (its normalised readings, frames at
+/// `timestamps`), estimated from the recording's quiet part as contact
+/// detection does; `None` for a recording too short to tell.
+pub fn recording_rest_level(values: &[f64], timestamps: &[f64]) -> Option<PadLevel> {
+    let period = super::timing::median_period(timestamps)?;
+    let window = ((BASELINE_WINDOW_S / period).round() as usize).max(BASELINE_WINDOW_MIN_FRAMES);
+    estimate_level(values, window, QUIET_FRACTION)
+}
+
 /// Index of the first frame at or after `t` seconds (timestamps ascending).
 fn first_at_or_after(ts: &[f64], t: f64) -> usize {
     ts.partition_point(|&x| x < t)

@@ -72,7 +72,7 @@ impl FeatureSet {
 
     /// The pipeline configuration of the preset with the default delta window.
     pub fn config(self) -> FeatureConfig {
-        FeatureConfig { blocks: self.blocks(), delta_window: DEFAULT_DELTA_WINDOW }
+        FeatureConfig { blocks: self.blocks(), delta_window: DEFAULT_DELTA_WINDOW, pad_baseline: false }
     }
 
     /// The name used in tables ("Ang+Tac"...).
@@ -97,6 +97,14 @@ pub struct FeatureConfig {
     pub blocks: Vec<FeatureBlock>,
     /// Θ of the regression deltas (at least 1).
     pub delta_window: usize,
+    /// Contact readings relative to each pad's rest level in the recording
+    /// (estimated from its quiet part, as contact detection does): `(x - b) /
+    /// (1 - b)`, at least 0. A pad pressed by the glove itself rests at 10-30 %
+    /// of its range, differently per user and per donning; without this a
+    /// new user's resting pads read as light contacts. The thesis's features
+    /// (and model sets stored without this field) use the readings as they are.
+    #[serde(default)]
+    pub pad_baseline: bool,
 }
 
 /// An observation matrix with a name per dimension.
@@ -178,6 +186,26 @@ pub fn extract(
     } else {
         Vec::new()
     };
+    // Per pad: its rest level in this recording, subtracted when asked for.
+    let rests: Vec<Option<f64>> = if config.pad_baseline {
+        pads.iter()
+            .map(|&c| {
+                let v: Vec<f64> = (0..frames).map(|t| calibrated(t, c)).collect();
+                super::contacts::recording_rest_level(&v, &demo.timestamps)
+                    .map(|l| l.baseline)
+                    .filter(|b| b.is_finite() && *b < 0.95)
+            })
+            .collect()
+    } else {
+        vec![None; pads.len()]
+    };
+    let tac = |t: usize, k: usize, c: usize| {
+        let x = calibrated(t, c);
+        match rests[k] {
+            Some(b) => ((x - b) / (1.0 - b)).max(0.0),
+            None => x,
+        }
+    };
     let names = feature_names(config, profile, mask);
     let dim = names.len();
     if dim == 0 {
@@ -190,8 +218,10 @@ pub fn extract(
             match b {
                 FeatureBlock::Ang => data.extend_from_slice(a),
                 FeatureBlock::AngDiff => data.extend_from_slice(&deltas[t * ang.len()..(t + 1) * ang.len()]),
-                FeatureBlock::Tac => data.extend(pads.iter().map(|&c| calibrated(t, c))),
-                FeatureBlock::TacMax => data.push(pads.iter().map(|&c| calibrated(t, c)).fold(0.0, f64::max)),
+                FeatureBlock::Tac => data.extend(pads.iter().enumerate().map(|(k, &c)| tac(t, k, c))),
+                FeatureBlock::TacMax => {
+                    data.push(pads.iter().enumerate().map(|(k, &c)| tac(t, k, c)).fold(0.0, f64::max))
+                }
             }
         }
     }

@@ -65,7 +65,7 @@ pub fn scenarios(seed: u64, quick: bool) -> Vec<Scenario> {
             (users, demos, train)
         }
     };
-    let corpus = |glove, classes: &'static [&'static str], grasps, art: GloveArtefacts, (users, demos, train)| {
+    let corpus = |glove, classes: &[&'static str], grasps, art: GloveArtefacts, (users, demos, train)| {
         CorpusConfig {
             users,
             demos_per_user: demos,
@@ -76,7 +76,7 @@ pub fn scenarios(seed: u64, quick: bool) -> Vec<Scenario> {
             loose_user: None,
             careful_user: None,
             glove,
-            classes,
+            classes: classes.to_vec(),
             artefacts: art,
             ..CorpusConfig::thesis(seed)
         }
@@ -108,6 +108,19 @@ pub fn scenarios(seed: u64, quick: bool) -> Vec<Scenario> {
                 size(3, 10, 5),
             ),
             protocol: Protocol::Split,
+        },
+        Scenario {
+            name: "fingertip FSR, new users",
+            what: "the fingertip glove, one file per grasp, users 20-30 deg apart; 4 users, 5 objects, each user \
+                   held out in turn",
+            corpus: corpus(
+                GloveLayout::BendTip,
+                &FIVE,
+                3,
+                GloveArtefacts { per_grasp_files: true, ..without_gaps.clone() },
+                size(4, 10, 5),
+            ),
+            protocol: Protocol::LeaveUsersOut,
         },
         Scenario {
             name: "bend only, no release, new users",
@@ -169,6 +182,8 @@ pub struct ScenarioResult {
     /// The linear classifier with the true segments given: held posture, and
     /// with the closing motion (percent; `None` where it could not be fitted).
     pub linear: [Option<f64>; 2],
+    /// Whether the hand angles were normalised per user (the default) or not.
+    pub user_norm: bool,
     /// What the recipe chose (the first fold's notes for leave-users-out).
     pub choices: Vec<String>,
     /// Wall-clock seconds.
@@ -187,7 +202,11 @@ pub struct GlovesReport {
 /// Runs every scenario; `tick` is called after each training run.
 pub fn run(scenarios: &[Scenario], tick: &(dyn Fn(&str) + Sync)) -> Result<GlovesReport> {
     let start = Instant::now();
-    let results = scenarios.iter().map(|s| run_one(s, tick)).collect::<Result<Vec<_>>>()?;
+    let results = scenarios
+        .iter()
+        .flat_map(|s| [true, false].map(|norm| (s, norm)))
+        .map(|(s, norm)| run_one(s, norm, tick))
+        .collect::<Result<Vec<_>>>()?;
     Ok(GlovesReport { scenarios: results, seconds: start.elapsed().as_secs_f64() })
 }
 
@@ -196,13 +215,13 @@ pub fn training_runs(scenarios: &[Scenario]) -> usize {
     scenarios
         .iter()
         .map(|s| match s.protocol {
-            Protocol::Split => 1,
-            Protocol::LeaveUsersOut => s.corpus.users,
+            Protocol::Split => 2,
+            Protocol::LeaveUsersOut => 2 * s.corpus.users,
         })
         .sum()
 }
 
-fn run_one(sc: &Scenario, tick: &(dyn Fn(&str) + Sync)) -> Result<ScenarioResult> {
+fn run_one(sc: &Scenario, user_norm: bool, tick: &(dyn Fn(&str) + Sync)) -> Result<ScenarioResult> {
     let start = Instant::now();
     let mut session = simulate_session(&sc.corpus, sc.name)?;
     // What a real recording has: no reference labels, the classes the task
@@ -232,7 +251,10 @@ fn run_one(sc: &Scenario, tick: &(dyn Fn(&str) + Sync)) -> Result<ScenarioResult
     let mut choices = Vec::new();
     for (k, (train, test)) in folds.iter().enumerate() {
         let (features, why) = pipeline::recipe::features_for(&session, &session.mask);
-        let spec = pipeline::recipe::default_spec(features, session.mask.clone());
+        let mut spec = pipeline::recipe::default_spec(features, session.mask.clone());
+        if !user_norm {
+            spec.user_norm = None;
+        }
         let (tm, _) = pipeline::train(&session, train, &spec, "gloves", &Control::default())?;
         tick(&format!("{} fold {}", sc.name, k + 1));
         if k == 0 {
@@ -261,6 +283,7 @@ fn run_one(sc: &Scenario, tick: &(dyn Fn(&str) + Sync)) -> Result<ScenarioResult
         name: sc.name.to_string(),
         what: sc.what.to_string(),
         protocol: sc.protocol,
+        user_norm,
         demonstrations: session.demonstrations.len(),
         missing_percent: if frames > 0.0 { 100.0 * missing / frames } else { 0.0 },
         accuracy: c.acc(),
@@ -301,15 +324,15 @@ pub fn markdown(r: &GlovesReport) -> String {
     );
     let _ = writeln!(
         s,
-        "| scenario | test | recordings | missing | Acc | H/S/D/I of N | start median | end median | linear held | linear closing |"
+        "| scenario | test | recordings | missing | per-user norm | Acc | H/S/D/I of N | start median | end median | linear held | linear closing |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
     let pct = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.1} %"));
     for x in &r.scenarios {
         let [h, sub, d, i, n] = x.counts;
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {:.0} % | {:.1} % | {h}/{sub}/{d}/{i} of {n} | {:.0} ms | {:.0} ms | {} | {} |",
+            "| {} | {} | {} | {:.0} % | {} | {:.1} % | {h}/{sub}/{d}/{i} of {n} | {:.0} ms | {:.0} ms | {} | {} |",
             x.name,
             match x.protocol {
                 Protocol::Split => "test split",
@@ -317,6 +340,7 @@ pub fn markdown(r: &GlovesReport) -> String {
             },
             x.demonstrations,
             x.missing_percent,
+            if x.user_norm { "yes (default)" } else { "no" },
             x.accuracy,
             x.grasp_start_median_ms,
             x.grasp_end_median_ms,
@@ -324,7 +348,7 @@ pub fn markdown(r: &GlovesReport) -> String {
             pct(x.linear[1]),
         );
     }
-    for x in &r.scenarios {
+    for x in r.scenarios.iter().filter(|x| x.user_norm) {
         let _ = writeln!(s, "\n### {}\n\n{} ({:.1} s)\n", x.name, x.what, x.seconds);
         for c in &x.choices {
             let _ = writeln!(s, "- {c}");
@@ -342,7 +366,7 @@ mod tests {
     fn quick_scenarios_train_and_score_every_glove() {
         let sc = scenarios(3, true);
         let r = run(&sc, &|_| {}).expect("runs");
-        assert_eq!(r.scenarios.len(), sc.len());
+        assert_eq!(r.scenarios.len(), 2 * sc.len());
         for x in &r.scenarios {
             let [h, s, d, _, n] = x.counts;
             assert!(n > 0, "{}: no grasps scored", x.name);
@@ -350,10 +374,11 @@ mod tests {
             assert!(!x.choices.is_empty(), "{}", x.name);
         }
         // The bend-only glove has no contact sensors: angles and their deltas.
-        let bend = r.scenarios.iter().find(|x| x.protocol == Protocol::LeaveUsersOut).expect("bend scenario");
+        let bend = r.scenarios.iter().find(|x| x.name.starts_with("bend")).expect("bend scenario");
         assert!(bend.choices[0].contains("Ang+AngDiff"), "{:?}", bend.choices);
         // The gappy driver drops a share of the time.
-        assert!(r.scenarios[1].missing_percent > 10.0, "{}", r.scenarios[1].missing_percent);
+        let gaps = r.scenarios.iter().find(|x| x.name.contains("gaps")).expect("gap scenario");
+        assert!(gaps.missing_percent > 10.0, "{}", gaps.missing_percent);
         assert!(markdown(&r).contains("| fingertip FSR, 3 objects |"));
     }
 }

@@ -47,6 +47,9 @@ pub fn features_for(session: &Session, mask: &SensorMask) -> (FeatureSet, String
 /// insertion penalty tuned on the whole training split.
 pub fn default_spec(features: FeatureSet, mask: SensorMask) -> TrainSpec {
     let mut spec = TrainSpec::with_features(features);
+    // Contact readings relative to each pad's rest level in the recording:
+    // rest readings differ per user and per donning.
+    spec.features.pad_baseline = true;
     spec.grammar = String::new();
     spec.init = InitMode::Auto;
     spec.shapes = Some(super::shape::ShapeSearch::default());

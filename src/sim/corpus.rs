@@ -134,7 +134,7 @@ pub struct CorpusConfig {
     pub glove: GloveLayout,
     /// The grasp classes the label sets draw from (thesis: all 14 of
     /// Kamakura's); a task with a few objects uses a few of them.
-    pub classes: &'static [&'static str],
+    pub classes: Vec<&'static str>,
 }
 
 impl CorpusConfig {
@@ -154,7 +154,7 @@ impl CorpusConfig {
             contact_model: ContactModel::default(),
             artefacts: GloveArtefacts::none(),
             glove: GloveLayout::Thesis,
-            classes: &GRASPS,
+            classes: GRASPS.to_vec(),
         }
     }
 
@@ -275,9 +275,9 @@ pub fn simulate_corpus(config: &CorpusConfig) -> DataResult<Corpus> {
         let calibration = Calibration::from_poses(&profile, &poses.flat, &poses.circle)?;
         let mut lrng = ChaCha8Rng::seed_from_u64(stream_seed(config.seed, TAG_LABELS + u as u64, 0));
         let n_train = config.train_per_user.min(config.demos_per_user);
-        let train = plan_label_set_of(&mut lrng, config.classes, n_train, config.grasps_per_demo);
+        let train = plan_label_set_of(&mut lrng, &config.classes, n_train, config.grasps_per_demo);
         let test =
-            plan_label_set_of(&mut lrng, config.classes, config.demos_per_user - n_train, config.grasps_per_demo);
+            plan_label_set_of(&mut lrng, &config.classes, config.demos_per_user - n_train, config.grasps_per_demo);
         // Record train and test demonstrations alternately, so both sets see
         // the same sensor degradation and the same fatigue.
         let (mut ti, mut si) = (train.iter(), test.iter());

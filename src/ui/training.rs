@@ -331,7 +331,7 @@ pub fn describe(r: &RunResult) -> String {
     let spec = &r.models.spec;
     let features = FeatureSet::ALL
         .into_iter()
-        .find(|f| f.config() == spec.features)
+        .find(|f| f.blocks() == spec.features.blocks)
         .map_or("custom features".to_string(), |f| f.label().to_string());
     let init = match spec.init {
         InitMode::Flat => "flat",
