@@ -130,3 +130,45 @@ fn bad_arguments_are_refused_before_any_work() {
     let r = grasplab(&["evaluate", "--session", &s(&notes.path().join("none"))]);
     assert_eq!(r.stderr.matches("No such file or directory").count(), 1, "{}", r.stderr);
 }
+
+#[test]
+fn simulate_other_gloves_with_the_artefacts_of_real_ones() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = s(&dir.path().join("bend"));
+    let r = grasplab(&[
+        "simulate",
+        "--out",
+        &out,
+        "--users",
+        "2",
+        "--demos",
+        "2",
+        "--train",
+        "1",
+        "--glove",
+        "bend",
+        "--classes",
+        "PoS,tip",
+        "--grasps",
+        "2",
+        "--real-glove",
+        "--gaps",
+        "--per-grasp-files",
+        "--no-release",
+    ]);
+    assert!(r.ok, "{}", r.stderr);
+    let session = Session::load(std::path::Path::new(&out)).expect("loads");
+    assert!(session.profile.pad_channels().is_empty());
+    assert_eq!(session.profile.used_angle_channels().len(), 10);
+    // One file per grasp, without a release, of the two classes asked for.
+    assert_eq!(session.demonstrations.len(), 2 * 2 * 2);
+    for d in &session.demonstrations {
+        assert!(
+            d.transcription.len() == 1 && ["PoS", "Tip"].contains(&d.transcription[0].as_str()),
+            "{:?}",
+            d.transcription
+        );
+    }
+    let r = grasplab(&["simulate", "--out", &s(&dir.path().join("x")), "--classes", "Mug"]);
+    assert!(!r.ok && r.stderr.contains("no grasp \"Mug\"") && r.stderr.contains("PoS"), "{}", r.stderr);
+}

@@ -92,3 +92,34 @@ fn custom_configurations_follow_block_order_and_window() {
     let empty = FeatureConfig { blocks: vec![], delta_window: 2, pad_baseline: false };
     assert!(extract(&demo, &p, &Calibration::nominal(&p), &SensorMask::none(), &empty).is_err());
 }
+
+#[test]
+fn contact_features_can_be_relative_to_each_pads_rest_level() {
+    let p = DeviceProfile::cyberglove18_tactile16();
+    let cal = Calibration::nominal(&p);
+    let n = p.channel_count();
+    let tip = p.index_of("tac_thumb_tip").expect("channel");
+    let range = p.channels[tip].raw_range;
+    let at = |f: f64| range[0] + f * (range[1] - range[0]);
+    // The pad rests at 20 % of its range (pressed by the glove itself) and is
+    // pressed to 60 % for the last quarter of the recording.
+    let frames = 400;
+    let mut demo = ramp_demo(&p, frames);
+    let mut data = demo.raw.data.clone();
+    for t in 0..frames {
+        data[t * n + tip] = at(if t >= 300 { 0.6 } else { 0.2 });
+    }
+    demo.raw = RawFrames::new(n, data).expect("shape");
+    let names_of = |cfg: &FeatureConfig| {
+        let f = extract(&demo, &p, &cal, &SensorMask::none(), cfg).expect("features");
+        let k = f.names.iter().position(|x| x == "tac_thumb_tip").expect("dimension");
+        (f.obs.frame(10)[k], f.obs.frame(350)[k])
+    };
+    let as_is = FeatureSet::AngTac.config();
+    let (rest, pressed) = names_of(&as_is);
+    assert!((rest - 0.2).abs() < 1e-6 && (pressed - 0.6).abs() < 1e-6, "{rest} {pressed}");
+    let relative = FeatureConfig { pad_baseline: true, ..as_is };
+    let (rest, pressed) = names_of(&relative);
+    assert!(rest.abs() < 1e-6, "at rest: {rest}");
+    assert!((pressed - 0.5).abs() < 1e-6, "(0.6 - 0.2) / (1 - 0.2) = 0.5, got {pressed}");
+}

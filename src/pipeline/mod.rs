@@ -435,8 +435,12 @@ fn bootstrap_with_fallback(
     control: &Control<'_>,
 ) -> Result<Outcome> {
     // Occurrences of each model in the transcriptions and among the segments:
-    // a model labelled in less than half of its occurrences (a grasp whose
-    // contacts the pads mostly miss) is trained from the flat start instead.
+    // a model labelled in less than half of the occurrences the labelled
+    // share would give it (a grasp whose contacts the pads mostly miss) is
+    // trained from the flat start instead.
+    // Measured against the share of demonstrations labelled at all: when
+    // only 40 % of them have segments (contacts matched every grasp), a model
+    // labelled in 40 % of its occurrences is covered as well as the labels go.
     let mut occurs: std::collections::BTreeMap<String, (usize, usize)> = std::collections::BTreeMap::new();
     for e in examples {
         for l in spec.prep.apply(e.labels, inv) {
@@ -446,8 +450,12 @@ fn bootstrap_with_fallback(
             occurs.entry(seg.label.clone()).or_default().1 += 1;
         }
     }
-    let uncovered: Vec<&String> =
-        occurs.iter().filter(|(_, &(n, labelled))| n > 0 && 2 * labelled < n).map(|(m, _)| m).collect();
+    let share = examples.iter().filter(|e| e.segments.is_some()).count() as f64 / examples.len().max(1) as f64;
+    let uncovered: Vec<&String> = occurs
+        .iter()
+        .filter(|(_, &(n, labelled))| n > 0 && (labelled as f64) < 0.5 * share * n as f64)
+        .map(|(m, _)| m)
+        .collect();
     let boot = |embedded: usize| {
         bootstrap(inv, &spec.topologies, examples, spec.var_floor, &spec.prep, &spec.reest, 3, embedded, control)
     };
@@ -469,11 +477,19 @@ fn bootstrap_with_fallback(
         }
     }
     let outcome = train_embedded(&set, examples, &spec.prep, &spec.reest, spec.iterations, control)?;
-    let names: Vec<&str> = uncovered.iter().map(|s| s.as_str()).collect();
+    let names: Vec<String> = uncovered
+        .iter()
+        .map(|m| {
+            let (n, labelled) = occurs[*m];
+            format!("{m} ({labelled} of {n})")
+        })
+        .collect();
     let note = format!(
-        "labelled segments for fewer than half of the occurrences of {}: {} from a flat-start training, then \
-         every training demonstration was realigned with the models so trained and they were bootstrapped again",
+        "labelled segments for few of the occurrences of {} (the labelled demonstrations are {:.0} % of the \
+         training set): {} from a flat-start training, then every training demonstration was realigned with the \
+         models so trained and they were bootstrapped again",
         names.join(", "),
+        100.0 * share,
         if names.len() == 1 { "it starts" } else { "they start" }
     );
     let Outcome::Done(models, _) = outcome else { return Ok(outcome) };

@@ -26,13 +26,26 @@ pub struct TrainedClasses {
     pub garbage: Vec<String>,
     /// Silence classes used.
     pub silence: Vec<String>,
+    /// Whether garbage occurs between a grasp and its release in the
+    /// transcriptions (a manipulation while holding). Only then does the
+    /// grammar allow it there: an untrained garbage-in-the-hold path let a
+    /// grasp's "release" swallow the rest and the next grasp (on a simulated
+    /// fingertip glove, 3 of 48 grasps).
+    pub garbage_in_hold: bool,
 }
 
 impl TrainedClasses {
     /// The classes of `inv` that occur in `labels` (every label of every
     /// prepared transcription), each role in inventory order.
     pub fn from_labels<'a>(inv: &ClassInventory, labels: impl IntoIterator<Item = &'a String>) -> Self {
-        let used: BTreeSet<&str> = labels.into_iter().map(String::as_str).collect();
+        let seq: Vec<&str> = labels.into_iter().map(String::as_str).collect();
+        let used: BTreeSet<&str> = seq.iter().copied().collect();
+        let role = |l: &str| inv.role_of(l);
+        let garbage_in_hold = seq.windows(3).any(|w| {
+            role(w[0]) == Some(ClassRole::Grasp)
+                && role(w[1]) == Some(ClassRole::Garbage)
+                && role(w[2]) == Some(ClassRole::Release)
+        });
         let of = |role: ClassRole| -> Vec<String> {
             inv.classes
                 .iter()
@@ -45,6 +58,7 @@ impl TrainedClasses {
             releases: of(ClassRole::Release),
             garbage: of(ClassRole::Garbage),
             silence: of(ClassRole::Silence),
+            garbage_in_hold,
         }
     }
 
@@ -70,8 +84,10 @@ impl TrainedClasses {
     /// The task grammar over these classes, in the thesis's notation (4.4.3):
     /// any number of grasps, each optionally preceded by garbage or silence and
     /// followed by optional garbage, a release when the task has one, and
-    /// optional garbage or silence. With every Kamakura class trained this is
-    /// the thesis's grammar.
+    /// optional garbage or silence. Garbage between a grasp and its release
+    /// only when the transcriptions have it there ([`Self::garbage_in_hold`]);
+    /// with every Kamakura class trained and garbage in the hold this is the
+    /// thesis's grammar.
     pub fn grammar(&self) -> Result<String> {
         if self.grasps.is_empty() {
             bail!("no grasp class occurs in the training transcriptions, so there is nothing to recognise");
@@ -87,7 +103,10 @@ impl TrainedClasses {
         } else {
             format!("({}) ", alt(&self.releases))
         };
-        let body = format!("{}GRASP {}{}{}", opt(&filler), opt(&self.garbage), release, opt(&filler));
+        // Garbage in the hold only where the transcriptions have it (and
+        // always after a grasp without a release: the next reach).
+        let hold = if self.garbage_in_hold || self.releases.is_empty() { opt(&self.garbage) } else { String::new() };
+        let body = format!("{}GRASP {}{}{}", opt(&filler), hold, release, opt(&filler));
         Ok(format!("GRASP = ({})\n({})*\n", alt(&self.grasps), body.trim_end()))
     }
 }
@@ -123,7 +142,7 @@ mod tests {
     fn all_kamakura_classes_give_the_thesis_language() {
         let inv = ClassInventory::kamakura();
         let mut all: Vec<String> = inv.classes.iter().map(|c| c.name.clone()).collect();
-        all.push("SIL".into());
+        all.extend(["SIL", "PoS", "GARBAGE", "RLS"].map(String::from));
         let t = TrainedClasses::from_labels(&inv, &all);
         let text = t.grammar().expect("grammar");
         let names: Vec<&str> = inv.classes.iter().map(|c| c.name.as_str()).collect();
@@ -131,6 +150,20 @@ mod tests {
         let thesis = Grammar::parse(THESIS_GRAMMAR, &names).expect("parses");
         assert_eq!(ours.main.models(), thesis.main.models());
         assert!(text.contains("RLS"), "{text}");
+        assert!(text.contains("GRASP [GARBAGE] RLS"), "{text}");
+    }
+
+    #[test]
+    fn garbage_stays_out_of_the_hold_unless_the_transcriptions_put_it_there() {
+        let inv = ClassInventory::kamakura();
+        let used = labels(&["SIL", "GARBAGE", "PoS", "RLS", "GARBAGE", "Tip", "RLS", "SIL"]);
+        let t = TrainedClasses::from_labels(&inv, &used);
+        assert!(!t.garbage_in_hold);
+        let text = t.grammar().expect("grammar");
+        assert!(text.contains("GRASP RLS"), "{text}");
+        let held = TrainedClasses::from_labels(&inv, &labels(&["SIL", "PoS", "GARBAGE", "RLS", "SIL"]));
+        assert!(held.garbage_in_hold);
+        assert!(held.grammar().expect("grammar").contains("GRASP [GARBAGE] RLS"));
     }
 
     #[test]
