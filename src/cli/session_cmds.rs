@@ -226,6 +226,15 @@ pub struct TrainOptions {
     /// constant offset per joint).
     #[arg(long)]
     pub no_user_norm: bool,
+    /// A linear feature transform fitted on the training split and stored
+    /// with the models: `lda` (needs reference labels or contacts; the
+    /// within-class covariance made the identity, for classes that diagonal
+    /// Gaussians cannot separate) or `pca`.
+    #[arg(long, value_enum, default_value = "none")]
+    pub transform: TransformArg,
+    /// Dimensions the transform keeps (default: all).
+    #[arg(long, value_name = "K")]
+    pub transform_dims: Option<usize>,
     /// Forward-backward pruning beam (default: none).
     #[arg(long)]
     pub beam: Option<f64>,
@@ -233,6 +242,17 @@ pub struct TrainOptions {
     /// with this penalty instead (0 = HVite's default).
     #[arg(long, allow_hyphen_values = true)]
     pub penalty: Option<f64>,
+}
+
+/// Feature transforms, on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TransformArg {
+    /// The features as they are.
+    None,
+    /// Principal components.
+    Pca,
+    /// Linear discriminant analysis.
+    Lda,
 }
 
 /// How models start, on the command line.
@@ -362,6 +382,25 @@ pub fn spec_from(o: &TrainOptions, session: &Session, demos: &[&crate::data::Dem
     if o.no_user_norm {
         spec.user_norm = None;
     }
+    if o.transform_dims == Some(0) {
+        bail!("--transform-dims must be at least 1");
+    }
+    spec.transform = match o.transform {
+        TransformArg::None => {
+            if o.transform_dims.is_some() {
+                bail!("--transform-dims needs --transform pca or --transform lda");
+            }
+            None
+        }
+        TransformArg::Pca => Some(pipeline::transform_choice::TransformChoice::new(
+            crate::model::transform::TransformKind::Pca,
+            o.transform_dims,
+        )),
+        TransformArg::Lda => Some(pipeline::transform_choice::TransformChoice::new(
+            crate::model::transform::TransformKind::Lda,
+            o.transform_dims,
+        )),
+    };
     spec.reest.beam = o.beam;
     if let Some(p) = o.penalty {
         spec.tune_penalty = false;

@@ -10,6 +10,7 @@ pub mod baseline;
 pub mod recipe;
 pub mod shape;
 pub mod task;
+pub mod transform_choice;
 pub mod user_norm;
 
 use crate::data::{extract, Demonstration, FeatureConfig, FeatureSet, ModelSetRecord, SensorMask, Session};
@@ -108,6 +109,11 @@ pub struct TrainSpec {
     /// model sets stored without it) normalises nothing.
     #[serde(default)]
     pub user_norm: Option<user_norm::UserNorm>,
+    /// A linear feature transform (PCA or LDA) applied after the
+    /// normalisation ([`transform_choice`]): asked for without a fitted
+    /// matrix, fitted at training. `None`: the features as they are.
+    #[serde(default)]
+    pub transform: Option<transform_choice::TransformChoice>,
     /// Set when these models were adapted to one user from another model set
     /// ([`adapt::adapt_to_user`]); model sets stored without it were trained.
     #[serde(default)]
@@ -161,6 +167,7 @@ impl TrainSpec {
             tune_penalty: true,
             tuning_demos: TUNING_DEMOS,
             user_norm: None,
+            transform: None,
             adapted: None,
         }
     }
@@ -270,6 +277,9 @@ pub fn features_of(session: &Session, demo: &Demonstration, spec: &TrainSpec) ->
         let offset = norm.offset_for(session, &demo.user, spec)?;
         norm.apply(&mut obs, &offset);
     }
+    if let Some(t) = spec.transform.as_ref().and_then(|t| t.fitted.as_ref()) {
+        obs = t.apply(&obs).with_context(|| format!("the feature transform on {}", demo.id))?;
+    }
     Ok(obs)
 }
 
@@ -307,6 +317,16 @@ pub fn train(
             s.user_norm = Some(user_norm::UserNorm::fit(session, train, spec)?);
             fitted = s;
             &fitted
+        }
+        _ => spec,
+    };
+    let transformed;
+    let spec = match &spec.transform {
+        Some(t) if t.fitted.is_none() => {
+            let mut s = spec.clone();
+            s.transform = Some(t.fit(session, train, spec)?);
+            transformed = s;
+            &transformed
         }
         _ => spec,
     };
@@ -393,6 +413,9 @@ fn train_shaped(
     report.notes.extend(input_notes);
     if let Some(norm) = spec.user_norm.as_ref().filter(|n| n.is_fitted()) {
         report.notes.push(norm.note());
+    }
+    if let Some(t) = &spec.transform {
+        report.notes.push(t.note());
     }
     let mut tm = TrainedModels { name: name.to_string(), spec: spec.clone(), models, report };
     let (grammar, note) = task_grammar(session, train, spec)?;

@@ -128,10 +128,13 @@ impl UserNorm {
     /// One line for a training report: what was normalised and by how much.
     pub fn note(&self) -> String {
         let largest = self.offsets.values().flatten().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let users = match self.offsets.len() {
+            1 => "the training user's mean".to_string(),
+            n => format!("the {n} training users' mean"),
+        };
         format!(
-            "hand angles normalised per user: each user's mean posture moved onto the {} training users' mean \
-             (offsets up to {largest:.1} deg; a new user's offset is estimated from their recordings)",
-            self.offsets.len()
+            "hand angles normalised per user: each user's mean posture moved onto {users} (offsets up to \
+             {largest:.1} deg; a new user's offset is estimated from their recordings)"
         )
     }
 }
