@@ -32,6 +32,14 @@ fn harness() -> (Harness<'static, GraspApp>, tempfile::TempDir) {
     (h, copy)
 }
 
+/// [`harness`] with the form's own settings chosen instead of the default recipe.
+fn custom_harness() -> (Harness<'static, GraspApp>, tempfile::TempDir) {
+    let (mut h, copy) = harness();
+    h.get_by_label("these settings").click();
+    h.run();
+    (h, copy)
+}
+
 fn model_set_names(h: &Harness<'_, GraspApp>) -> Vec<String> {
     h.state().session().map(|l| l.session.model_sets.iter().map(|m| m.name.clone()).collect()).unwrap_or_default()
 }
@@ -57,7 +65,7 @@ fn wait_for_run(h: &mut Harness<'_, GraspApp>) -> usize {
 
 #[test]
 fn a_small_run_trains_in_the_background_and_shows_its_results() {
-    let (mut h, _copy) = harness();
+    let (mut h, _copy) = custom_harness();
     let before = model_set_names(&h);
     // A small system: 3 states, 3 passes (penalty tuning stays on: on 8
     // training demonstrations it takes a fraction of a second).
@@ -132,7 +140,7 @@ fn a_small_run_trains_in_the_background_and_shows_its_results() {
 
 #[test]
 fn a_cancelled_run_leaves_the_models_untouched_and_says_so() {
-    let (mut h, _copy) = harness();
+    let (mut h, _copy) = custom_harness();
     let before = model_set_names(&h);
     h.state_mut().training_mut().form.iterations = 400;
     h.get_by_label("Start training").click();
@@ -161,7 +169,7 @@ fn a_cancelled_run_leaves_the_models_untouched_and_says_so() {
 
 #[test]
 fn a_run_without_training_data_is_refused_in_the_window() {
-    let (mut h, _copy) = harness();
+    let (mut h, _copy) = custom_harness();
     let before = model_set_names(&h);
     for u in ["User1", "User2", "User3", "User4"] {
         h.get_by_role_and_label(Role::CheckBox, u).click();
@@ -176,7 +184,7 @@ fn a_run_without_training_data_is_refused_in_the_window() {
 
 #[test]
 fn a_sweep_plots_accuracy_against_states() {
-    let (mut h, _copy) = harness();
+    let (mut h, _copy) = custom_harness();
     set_number(&mut h, "Iterations", 2.0);
     h.get_by_role_and_label(Role::TextInput, "over states").set_text_value_accesskit("2, 4");
     h.run();
@@ -196,7 +204,7 @@ fn a_sweep_plots_accuracy_against_states() {
 
 #[test]
 fn adapting_to_a_user_shows_the_accuracy_before_and_after_and_adopts() {
-    let (mut h, _copy) = harness();
+    let (mut h, _copy) = custom_harness();
     let before = model_set_names(&h);
     h.get_by_label("Adapt to this user").click_accesskit();
     h.run();
@@ -220,4 +228,20 @@ fn adapting_to_a_user_shows_the_accuracy_before_and_after_and_adopts() {
     let mut expected = before.clone();
     expected.push("run-1-User1".into());
     assert_eq!(model_set_names(&h), expected);
+}
+
+#[test]
+fn the_window_trains_with_the_default_recipe_unless_asked_otherwise() {
+    let (mut h, _copy) = harness();
+    h.get_by_label("Start training").click();
+    h.run();
+    assert!(h.state().jobs().active().is_some(), "{:?}", h.state().jobs().message());
+    wait_for_run(&mut h);
+    let run = h.state().jobs().runs()[0].result.clone();
+    let spec = &run.models.spec;
+    // `grasplab train`'s defaults: started from the data, angles normalised per user.
+    assert_eq!(spec.init, grasplab::pipeline::InitMode::Auto);
+    assert!(spec.user_norm.as_ref().is_some_and(|n| n.is_fitted()));
+    assert!(spec.features.pad_baseline);
+    assert!(run.models.report.notes.iter().any(|n| n.contains("normalised per user")), "{:?}", run.models.report.notes);
 }

@@ -448,6 +448,8 @@ pub fn steps(r: &RunRequest) -> Vec<(String, TrainSpec)> {
         .iter()
         .map(|&n| {
             let mut spec = r.spec.clone();
+            // The sweep fixes the states: no shape search over them.
+            spec.shapes = None;
             let t = &r.spec.topologies;
             spec.topologies = TopologyConfig {
                 grasp: with_emitting_states(&t.grasp, n),

@@ -119,6 +119,18 @@ pub struct TrainingForm {
     pub penalty: f64,
     /// The sweep's state counts, as typed ("3, 5, 7, 9").
     pub sweep: String,
+    /// Train with grasplab's default recipe (as `grasplab train` without
+    /// options) or with the settings of this form.
+    pub recipe: Recipe,
+}
+
+/// Which training configuration the form asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Recipe {
+    /// `grasplab train`'s defaults, chosen from the data ([`pipeline::recipe::default_spec`]).
+    Default,
+    /// The form's own settings (the thesis's system unless changed).
+    Custom,
 }
 
 impl Default for TrainingForm {
@@ -141,12 +153,30 @@ impl Default for TrainingForm {
             tune_penalty: true,
             penalty: 0.0,
             sweep: "3, 5, 7, 9".into(),
+            recipe: Recipe::Default,
         }
     }
 }
 
 impl TrainingForm {
-    /// The training configuration the form describes.
+    /// The training configuration the form asks for on `session`: the
+    /// default recipe for its glove (features from its channels, the form's
+    /// mask or the session's), or the form's own settings.
+    pub fn spec_for(&self, session: &Session) -> TrainSpec {
+        match self.recipe {
+            Recipe::Custom => self.spec(),
+            Recipe::Default => {
+                let mask = self.mask.clone().unwrap_or_else(|| session.mask.clone());
+                let (features, _) = crate::pipeline::recipe::features_for(session, &mask);
+                let mut spec = crate::pipeline::recipe::default_spec(features, mask);
+                spec.prep.garbage_between_pairs = self.garbage_insertion != GarbageInsertion::None;
+                spec.prep.garbage_at_ends = self.garbage_insertion == GarbageInsertion::PairsAndEnds;
+                spec
+            }
+        }
+    }
+
+    /// The training configuration of the form's own settings.
     pub fn spec(&self) -> TrainSpec {
         let mut spec = TrainSpec::with_features(self.features);
         spec.mask = self.mask.clone();
@@ -201,7 +231,7 @@ impl TrainingForm {
         };
         Ok(RunRequest {
             name: name.to_string(),
-            spec: self.spec(),
+            spec: self.spec_for(session),
             sweep: if sweep { self.sweep_states()? } else { Vec::new() },
             train_ids: keep(train),
             test_ids: keep(test),
@@ -410,16 +440,21 @@ fn number(ui: &mut egui::Ui, label: &str, value: &mut usize, range: std::ops::Ra
 
 fn settings_ui(ui: &mut egui::Ui, form: &mut TrainingForm, session: &Session) {
     ui.horizontal(|ui| {
-        ui.label("Features:");
-        for f in FeatureSet::ALL {
-            ui.selectable_value(&mut form.features, f, f.label());
-        }
+        ui.label("Recipe:");
+        ui.radio_value(&mut form.recipe, Recipe::Default, "grasplab's default (chosen from the data)").on_hover_text(
+            "As `grasplab train` without options: features from the glove's channels, models started from \
+                 the labels or contacts, hand angles normalised per user, states and mixtures chosen on held-out \
+                 training demonstrations, the grammar of the trained classes, the penalty tuned.",
+        );
+        ui.radio_value(&mut form.recipe, Recipe::Custom, "these settings");
     });
-    groups_ui(ui, form);
-    ui.horizontal(|ui| {
-        number(ui, "Mixture components", &mut form.mixtures, 1..=16);
-        number(ui, "Iterations", &mut form.iterations, 1..=1000);
-    });
+    if form.recipe == Recipe::Default {
+        let mask = form.mask.clone().unwrap_or_else(|| session.mask.clone());
+        let (_, why) = crate::pipeline::recipe::features_for(session, &mask);
+        ui.label(format!("{why}; the other choices are made from the training data and listed in the report."));
+    }
+    let custom = form.recipe == Recipe::Custom;
+    ui.add_enabled_ui(custom, |ui| custom_settings_ui(ui, form));
     ui.horizontal(|ui| {
         ui.label("GARBAGE:");
         ui.selectable_value(&mut form.garbage_insertion, GarbageInsertion::None, "none (clean labels)");
@@ -430,10 +465,21 @@ fn settings_ui(ui: &mut egui::Ui, form: &mut TrainingForm, session: &Session) {
             "between pairs and at the ends",
         );
     });
+    common_settings_ui(ui, form, session);
+}
+
+/// The settings only the custom recipe reads.
+fn custom_settings_ui(ui: &mut egui::Ui, form: &mut TrainingForm) {
     ui.horizontal(|ui| {
-        ui.label("Train on:");
-        ui.selectable_value(&mut form.train_on, TrainOn::TrainSplit, "the training split (test on the test split)");
-        ui.selectable_value(&mut form.train_on, TrainOn::TestSplit, "the test split (test on the training split)");
+        ui.label("Features:");
+        for f in FeatureSet::ALL {
+            ui.selectable_value(&mut form.features, f, f.label());
+        }
+    });
+    groups_ui(ui, form);
+    ui.horizontal(|ui| {
+        number(ui, "Mixture components", &mut form.mixtures, 1..=16);
+        number(ui, "Iterations", &mut form.iterations, 1..=1000);
     });
     ui.horizontal(|ui| {
         ui.label("Start:");
@@ -447,6 +493,15 @@ fn settings_ui(ui: &mut egui::Ui, form: &mut TrainingForm, session: &Session) {
             let l = ui.label("Insertion penalty");
             ui.add(egui::DragValue::new(&mut form.penalty).range(-5000.0..=0.0).speed(10.0)).labelled_by(l.id);
         }
+    });
+}
+
+/// The settings both recipes read: the data to train on.
+fn common_settings_ui(ui: &mut egui::Ui, form: &mut TrainingForm, session: &Session) {
+    ui.horizontal(|ui| {
+        ui.label("Train on:");
+        ui.selectable_value(&mut form.train_on, TrainOn::TrainSplit, "the training split (test on the test split)");
+        ui.selectable_value(&mut form.train_on, TrainOn::TestSplit, "the test split (test on the training split)");
     });
     ui.horizontal(|ui| {
         ui.label("Users:");
@@ -924,6 +979,19 @@ mod tests {
     }
 
     #[test]
+    fn the_form_trains_with_the_default_recipe_unless_asked_for_its_settings() {
+        let session = sample();
+        let form = TrainingForm::default();
+        let (features, _) = crate::pipeline::recipe::features_for(&session, &session.mask);
+        let default = crate::pipeline::recipe::default_spec(features, session.mask.clone());
+        assert_eq!(form.spec_for(&session), default);
+        let request = form.request(&session, "m", false).expect("request");
+        assert_eq!(request.spec, default);
+        let custom = TrainingForm { recipe: Recipe::Custom, ..TrainingForm::default() };
+        assert_eq!(custom.spec_for(&session), TrainSpec::thesis());
+    }
+
+    #[test]
     fn the_form_maps_every_choice_into_the_spec() {
         let form = TrainingForm {
             features: FeatureSet::Ang,
@@ -981,6 +1049,7 @@ mod tests {
             grasp: GroupForm { states: 3, topology: TopologyKind::LeftToRight },
             iterations: 2,
             tune_penalty: false,
+            recipe: Recipe::Custom,
             ..TrainingForm::default()
         };
         for _ in 0..2 {
