@@ -965,6 +965,19 @@ impl<'a> ContactDetector<'a> {
         if grasps.is_empty() {
             return Err(ContactError::NoGrasps);
         }
+        let (traces, period) = self.traces(raw, timestamps, report)?;
+        let contacts = detect_contacts(&traces, timestamps, period, self.params);
+        self.labelled_from(contacts, raw, timestamps, grasps, report, period)
+    }
+
+    /// The usable pads' traces of a recording and its median period; every
+    /// pad's status goes into `report`.
+    fn traces(
+        &self,
+        raw: &RawFrames,
+        timestamps: &[f64],
+        report: &mut ContactReport,
+    ) -> Result<(Vec<PadTrace>, f64), ContactError> {
         let frames = raw.len();
         if frames != timestamps.len() {
             return Err(ContactError::TimestampCount { frames, timestamps: timestamps.len() });
@@ -1030,7 +1043,30 @@ impl<'a> ContactDetector<'a> {
             let d: Vec<String> = report.dead_pads().iter().map(|(n, s)| format!("{n} {s:?}").to_lowercase()).collect();
             return Err(ContactError::NoUsablePads(d.join(", ")));
         }
-        let mut contacts = detect_contacts(&traces, timestamps, period, self.params);
+        Ok((traces, period))
+    }
+
+    /// The contacts of a recording by the detection rules alone (no
+    /// transcription, so no matching to grasps): what recognition can use to
+    /// place a grasp's start where the hand touched the object.
+    pub fn contacts(&self, raw: &RawFrames, timestamps: &[f64]) -> Result<Vec<Contact>, ContactError> {
+        self.params.check().map_err(ContactError::Settings)?;
+        let source = if self.rest.is_some() { BaselineSource::Rest } else { BaselineSource::Recording };
+        let mut report = ContactReport::empty(source, 0);
+        let (traces, period) = self.traces(raw, timestamps, &mut report)?;
+        Ok(detect_contacts(&traces, timestamps, period, self.params))
+    }
+
+    fn labelled_from(
+        &self,
+        mut contacts: Vec<Contact>,
+        raw: &RawFrames,
+        timestamps: &[f64],
+        grasps: &[GraspEntry],
+        report: &mut ContactReport,
+        period: f64,
+    ) -> Result<Vec<Segment>, ContactError> {
+        let frames = raw.len();
         report.contacts_found = contacts.len();
         report.adjustments = match_contacts(&mut contacts, grasps.len(), self.params);
         report.contacts = contacts.clone();

@@ -9,6 +9,7 @@ pub mod adapt;
 pub mod baseline;
 pub mod recipe;
 pub mod shape;
+pub mod snap;
 pub mod task;
 pub mod transform_choice;
 pub mod user_norm;
@@ -114,6 +115,10 @@ pub struct TrainSpec {
     /// matrix, fitted at training. `None`: the features as they are.
     #[serde(default)]
     pub transform: Option<transform_choice::TransformChoice>,
+    /// After decoding, move each recognised grasp's start to a contact onset
+    /// near it ([`snap`]); model sets stored without this field do not.
+    #[serde(default)]
+    pub snap_to_contacts: bool,
     /// Set when these models were adapted to one user from another model set
     /// ([`adapt::adapt_to_user`]); model sets stored without it were trained.
     #[serde(default)]
@@ -168,6 +173,7 @@ impl TrainSpec {
             tuning_demos: TUNING_DEMOS,
             user_norm: None,
             transform: None,
+            snap_to_contacts: false,
             adapted: None,
         }
     }
@@ -416,6 +422,13 @@ fn train_shaped(
     }
     if let Some(t) = &spec.transform {
         report.notes.push(t.note());
+    }
+    if spec.snap_to_contacts && !session.profile.pad_channels().is_empty() {
+        report.notes.push(format!(
+            "a recognised grasp starts at the contact onset inside it or up to {:.0} ms before it, where the \
+             contact sensors show one",
+            snap::MAX_LATE_S * 1000.0
+        ));
     }
     let mut tm = TrainedModels { name: name.to_string(), spec: spec.clone(), models, report };
     let (grammar, note) = task_grammar(session, train, spec)?;
@@ -669,7 +682,12 @@ pub fn recognize(session: &Session, tm: &TrainedModels, demos: &[&Demonstration]
         .par_iter()
         .map(|d| {
             let obs = features_of(session, d, &spec)?;
-            decode(&tm.models, &net, &obs, &tm.spec.decode).with_context(|| format!("recognising {}", d.id))
+            let mut out =
+                decode(&tm.models, &net, &obs, &tm.spec.decode).with_context(|| format!("recognising {}", d.id))?;
+            if spec.snap_to_contacts {
+                snap::snap_grasp_starts(session, &spec, d, &mut out.segments);
+            }
+            Ok(out)
         })
         .collect()
 }

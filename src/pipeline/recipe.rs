@@ -62,6 +62,8 @@ pub fn default_spec(features: FeatureSet, mask: SensorMask) -> TrainSpec {
     // Hands differ by a constant offset per joint: each user's mean posture
     // is moved onto the training users' mean (fitted at training).
     spec.user_norm = Some(super::user_norm::UserNorm::default());
+    // Grasp starts where the contact sensors say the hand touched the object.
+    spec.snap_to_contacts = true;
     // The mask travels with the model set, so a later change of the
     // session's mask does not change what these models read.
     spec.mask = Some(mask);
