@@ -8,12 +8,14 @@ mod app_common;
 use std::path::{Path, PathBuf};
 
 use app_common::sample;
+use egui::{Key, Modifiers};
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 use grasplab::app::settings::{absolute, Settings};
 use grasplab::app::{Command, FileCommand, TimeCommand};
 use grasplab::data::Session;
 use grasplab::ui::file_menu::{entry_labels, file_menu_entries, recent_label, FORGET_MISSING, OPEN_RECENT};
+use grasplab::ui::path_prompt::PATH_FIELD;
 use grasplab::ui::settings::MemoryStorage;
 use grasplab::ui::GraspApp;
 
@@ -266,4 +268,96 @@ fn quit_closes_and_the_hand_view_shows_the_users_hand_size() {
     h.get_by_label_contains("User1: hand size x1.09");
     apply(&mut h, FileCommand::Quit);
     assert!(h.state().quit_requested());
+}
+
+/// Selects what the path field holds and types `text` over it.
+fn type_path(h: &mut Harness<'static, GraspApp>, text: &str) {
+    assert!(h.get_by_label(PATH_FIELD).is_focused(), "the path field has the focus");
+    h.key_press_modifiers(Modifiers::COMMAND, Key::A);
+    h.get_by_label(PATH_FIELD).type_text(text);
+    h.run();
+}
+
+#[test]
+fn a_typed_path_opens_a_session_with_completion() {
+    let small = small_session();
+    let mut h = harness();
+    h.key_press_modifiers(Modifiers::COMMAND, Key::O);
+    h.run();
+    assert!(h.state().path_prompt().request().is_some(), "Ctrl+O asks for a path");
+    // kittest has no GL window: no native dialog opens, and the window says so.
+    let error = h.state().path_prompt().error().expect("an error line").to_string();
+    assert!(error.contains("No file dialog can open here"), "{error}");
+    h.get_by_label_contains("No file dialog can open here");
+
+    // A folder that is not a session: the window stays, saying why.
+    type_path(&mut h, &format!("{}/no-such-folder", small.path().display()));
+    h.key_press(Key::Enter);
+    h.run();
+    assert!(h.state().path_prompt().error().expect("error").contains("no such folder"));
+    assert!(h.state().path_prompt().request().is_some());
+
+    // The folder's name typed in part: the completion lists it, Tab completes it.
+    let parent = small.path().parent().expect("parent");
+    let name = small.path().file_name().expect("name").to_string_lossy().to_string();
+    type_path(&mut h, &format!("{}/{}", parent.display(), &name[..name.len() - 2]));
+    h.get_by_label(&format!("{name}/"));
+    h.key_press(Key::Tab);
+    h.run();
+    assert_eq!(h.state().path_prompt().text(), Some(format!("{}/{name}/", parent.display()).as_str()));
+    h.key_press(Key::Enter);
+    h.run();
+    assert!(h.state().path_prompt().request().is_none(), "the window closes: {:?}", h.state().path_prompt().error());
+    let opened = std::fs::canonicalize(&h.state().session().expect("open").dir).expect("dir");
+    assert_eq!(opened, std::fs::canonicalize(small.path()).expect("small"));
+    assert_eq!(h.state().session().expect("open").session.demonstrations.len(), 2);
+}
+
+#[test]
+fn typed_paths_export_and_import_tiers_and_choose_import_files() {
+    let out = tempfile::tempdir().expect("tempdir");
+    let mut h = harness();
+    let demo = h.state().selected_id().expect("a demo").to_string();
+    apply(&mut h, FileCommand::ShowExportDialog);
+    h.get_by_label("Export…").click();
+    h.run();
+    let start = h.state().path_prompt().text().expect("the path window").to_string();
+    assert!(start.ends_with(&format!("{demo}.eaf")), "the file name is offered: {start}");
+    let file = out.path().join("typed.eaf");
+    type_path(&mut h, &file.display().to_string());
+    h.key_press(Key::Enter);
+    h.run();
+    assert!(file.is_file(), "the tiers were exported to the typed path");
+    assert!(!h.state().import_dialog().open && h.state().path_prompt().request().is_none());
+
+    // Import tiers: the typed prefix completes to the one file there.
+    apply(&mut h, FileCommand::ImportTiersDialog);
+    type_path(&mut h, &format!("{}/ty", out.path().display()));
+    h.key_press(Key::Tab);
+    h.run();
+    assert_eq!(h.state().path_prompt().text(), Some(file.display().to_string().as_str()));
+    h.key_press(Key::Enter);
+    h.run();
+    let dialog = h.state().tier_import_dialog().expect("the tiers of the typed file are offered");
+    assert_eq!(dialog.file.path, file);
+
+    // The CSV import's mapping and files.
+    h.get_by_label("Cancel").click();
+    h.run();
+    apply(&mut h, FileCommand::ShowImportDialog);
+    h.get_by_label("Choose mapping…").click();
+    h.run();
+    type_path(&mut h, &fixture("header.json").display().to_string());
+    h.key_press(Key::Enter);
+    h.run();
+    assert_eq!(h.state().import_dialog().mapping.as_deref(), Some(fixture("header.json").as_path()));
+    h.get_by_label("Choose CSV files…").click();
+    h.run();
+    // A folder stands for its CSV files.
+    type_path(&mut h, &fixture("").display().to_string());
+    h.key_press(Key::Enter);
+    h.run();
+    let files = &h.state().import_dialog().files;
+    assert!(files.len() > 3 && files.iter().all(|f| f.extension().is_some_and(|e| e == "csv")), "{files:?}");
+    assert!(files.contains(&fixture("header.csv")));
 }

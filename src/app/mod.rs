@@ -14,7 +14,8 @@
 //!   error) for the shell to carry out and never opens a dialog itself;
 //! - [`edit`], [`file`], [`inspect`]: the reducers of those concerns;
 //!   [`loaded`]: a session with its scores; [`tier_file`]: a tier file read
-//!   for import; [`settings`]: what persists between runs.
+//!   for import; [`settings`]: what persists between runs; [`path_complete`]:
+//!   the typed-path field's completion.
 //!
 //! Nothing here names the GUI toolkit; `render` and `ui` import this floor,
 //! never the other way round.
@@ -29,6 +30,7 @@ pub mod history;
 pub mod inspect;
 pub mod loaded;
 pub mod outside;
+pub mod path_complete;
 pub mod playback;
 pub mod recovery;
 pub mod settings;

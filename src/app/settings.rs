@@ -87,7 +87,8 @@ pub fn default_session_dir() -> PathBuf {
 
 /// Whether `dir` holds a session (its index file exists).
 pub fn is_session_dir(dir: &Path) -> bool {
-    dir.join(SESSION_FILE).is_file()
+    // A session is its SQLite store, or the older JSON layout.
+    dir.join(crate::data::store::DB_FILE).is_file() || dir.join(SESSION_FILE).is_file()
 }
 
 /// `dir` as an absolute, normalised path when it exists (so that

@@ -2,15 +2,15 @@
 //! and the [`Command`]s they push, so adding one (Save, Save As…) is one more
 //! line there; the Help window and the tests read the same list.
 //!
-//! Entries that need a native dialog push a `…Dialog` command; applying it
-//! returns an "ask for a folder/file" effect, the shell opens the rfd dialog
-//! and turns the answer into the command that does the work (which is what
-//! the tests drive, rfd cannot run there).
+//! Entries that need a path push a `…Dialog` command; applying it returns an
+//! "ask for a folder/file" effect, the shell opens the path window
+//! ([`super::path_prompt`]: a typed path with completion, or the native
+//! dialog) and its answer is the command that does the work.
 
 use std::path::PathBuf;
 
 use crate::app::settings::is_session_dir;
-use crate::app::{Command, FileCommand, FilePurpose, FolderPurpose};
+use crate::app::{Command, FileCommand};
 
 /// The label of the recent-sessions submenu.
 pub const OPEN_RECENT: &str = "Open recent";
@@ -126,35 +126,6 @@ fn recent_ui(ui: &mut egui::Ui, recent: &[PathBuf], commands: &mut Vec<Command>)
             }
         }
     });
-}
-
-/// Asks for a folder with the native dialog; the answer is the command
-/// that does the work.
-pub fn ask_folder(purpose: FolderPurpose) -> Option<Command> {
-    let (title, start) = match &purpose {
-        FolderPurpose::OpenSession { start } => ("Open a grasplab session folder", start),
-        FolderPurpose::SaveAs { start } => ("Save the session into a folder", start),
-    };
-    let dir = rfd::FileDialog::new().set_title(title).set_directory(start).pick_folder()?;
-    Some(
-        match purpose {
-            FolderPurpose::OpenSession { .. } => FileCommand::OpenSession(dir),
-            FolderPurpose::SaveAs { .. } => FileCommand::SaveAs(dir),
-        }
-        .into(),
-    )
-}
-
-/// Asks for a file with the native dialog; the answer is the command that
-/// does the work.
-pub fn ask_file(purpose: FilePurpose) -> Option<Command> {
-    match purpose {
-        FilePurpose::ImportTiers => rfd::FileDialog::new()
-            .set_title("Import tiers as the reference labels of the shown demonstration")
-            .add_filter("tiers", &["eaf", "TextGrid", "textgrid", "lab", "rec"])
-            .pick_file()
-            .map(|path| FileCommand::OpenTierFile(path).into()),
-    }
 }
 
 #[cfg(test)]

@@ -15,6 +15,7 @@ use crate::data::Session;
 use crate::formats::csv_import::{read_csv_file, CsvMapping};
 use crate::ingest::{prepare_csv_import, CsvImportOptions, DemoImport, SplitJoin};
 
+use super::path_prompt::PathRequest;
 use super::windows::{AppWindow, WindowContext};
 use crate::app::{Command, EditCommand};
 
@@ -83,6 +84,8 @@ pub struct ImportDialog {
     pub preview: Option<Result<Preview, String>>,
     /// Why the last Import failed.
     pub error: Option<String>,
+    /// A path asked for (the shell opens the path window on it).
+    pub asked: Option<PathRequest>,
     stale: bool,
 }
 
@@ -100,6 +103,7 @@ impl Default for ImportDialog {
             split: SplitJoin::None,
             preview: None,
             error: None,
+            asked: None,
             stale: false,
         }
     }
@@ -236,11 +240,8 @@ impl ImportDialog {
         ui.label("Mapping file");
         ui.horizontal(|ui| {
             if ui.button("Choose mapping…").clicked() {
-                // The dialog itself is untestable here; what it picks goes
-                // through `set_mapping`, which the tests call.
-                if let Some(p) = rfd::FileDialog::new().add_filter("mapping", &["json"]).pick_file() {
-                    self.set_mapping(p);
-                }
+                // The path window answers through `set_mapping`.
+                self.asked = Some(PathRequest::Mapping);
             }
             ui.label(self.mapping.as_ref().map_or("none".to_string(), |p| p.display().to_string()));
         });
@@ -249,9 +250,8 @@ impl ImportDialog {
         ui.label("CSV files");
         ui.horizontal(|ui| {
             if ui.button("Choose CSV files…").clicked() {
-                if let Some(files) = rfd::FileDialog::new().add_filter("CSV", &["csv", "txt", "tsv"]).pick_files() {
-                    self.set_files(files);
-                }
+                // The path window answers through `set_files`.
+                self.asked = Some(PathRequest::CsvFiles);
             }
             ui.label(match self.files.len() {
                 0 => "none".to_string(),

@@ -32,6 +32,7 @@ pub mod help;
 pub mod import_dialog;
 pub mod inspector;
 pub mod palette;
+pub mod path_prompt;
 pub mod playback;
 pub mod scene;
 pub mod settings;
@@ -59,6 +60,7 @@ use hand_view::HandView;
 use help::HelpWindow;
 use import_dialog::ImportDialog;
 use inspector::InspectorWindow;
+use path_prompt::{NativeDialogs, PathAnswer, PathPrompt, PathRequest};
 use scene::SceneCache;
 use shortcuts::ShortcutTable;
 use tier_files::{ExportDialog, TierImportDialog, TierImportWindow};
@@ -86,7 +88,6 @@ pub fn run_app(session_dir: Option<PathBuf>) -> anyhow::Result<()> {
 }
 
 /// The app's windows, drawn over the panels in this order.
-#[derive(Default)]
 pub struct Windows {
     /// The recovery offer and the unsaved-changes question.
     pub questions: Questions,
@@ -104,9 +105,25 @@ pub struct Windows {
     pub export: ExportDialog,
     /// The tier import dialog.
     pub tier_import: TierImportWindow,
+    /// The path window (typed path or native dialog), drawn over the others.
+    pub path: PathPrompt,
 }
 
 impl Windows {
+    fn new(native: NativeDialogs) -> Self {
+        Self {
+            questions: Questions,
+            inspector: InspectorWindow::default(),
+            training: TrainingPanel::default(),
+            help: HelpWindow::default(),
+            error: ErrorWindow::default(),
+            import: ImportDialog::default(),
+            export: ExportDialog::default(),
+            tier_import: TierImportWindow::default(),
+            path: PathPrompt::new(native),
+        }
+    }
+
     /// Every window, in drawing order.
     fn list(&mut self) -> [&mut dyn AppWindow; 8] {
         [
@@ -165,6 +182,9 @@ impl GraspApp {
 
     fn with_hand(ctx: &egui::Context, hand: HandView, settings: Settings, session_dir: Option<&Path>) -> Self {
         ctx.set_visuals(egui::Visuals::dark());
+        // Native dialogs only from the real (glow) window: kittest and the
+        // benchmarks have no GL context, and a GTK dialog would block them.
+        let native = NativeDialogs::detect(hand.scene.is_some());
         let mut app = Self {
             state: AppState::new(settings),
             ctx: ctx.clone(),
@@ -174,7 +194,7 @@ impl GraspApp {
             scene: SceneCache::default(),
             menu: file_menu_entries(),
             shortcuts: ShortcutTable::default(),
-            windows: Windows::default(),
+            windows: Windows::new(native),
         };
         if let Some(dir) = session_dir {
             let effects = app.state.open(dir);
@@ -202,8 +222,8 @@ impl GraspApp {
     /// Carries out one effect; returns the command a dialog's answer becomes.
     fn effect(&mut self, effect: Effect) -> Option<Command> {
         match effect {
-            Effect::AskFolder(purpose) => return file_menu::ask_folder(purpose),
-            Effect::AskFile(purpose) => return file_menu::ask_file(purpose),
+            Effect::AskFolder(purpose) => self.windows.path.ask(PathRequest::Folder(purpose)),
+            Effect::AskFile(purpose) => self.windows.path.ask(PathRequest::File(purpose)),
             Effect::Close => self.ctx.send_viewport_cmd(egui::ViewportCommand::Close),
             Effect::CancelClose => self.ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose),
             Effect::Repaint => self.ctx.request_repaint(),
@@ -256,12 +276,34 @@ impl GraspApp {
         for window in self.windows.list() {
             window.show(&ctx, &cx, &mut commands);
         }
+        self.path_window(&ctx, &mut commands);
         // Closing asks first when there are unsaved changes (the reducer decides).
         if ctx.input(|i| i.viewport().close_requested()) && !self.state.document.close_allowed() {
             commands.push(FileCommand::RequestClose.into());
         }
         for c in commands {
             self.apply(c);
+        }
+    }
+
+    /// The path window: opened by the windows that asked for a path this
+    /// frame, its answer handed to whoever asked.
+    fn path_window(&mut self, ctx: &egui::Context, commands: &mut Vec<Command>) {
+        let w = &mut self.windows;
+        if let Some(r) = w.import.asked.take().or_else(|| w.export.asked.take()) {
+            w.path.ask(r);
+        }
+        w.path.ui(ctx);
+        match w.path.take_answer() {
+            Some(PathAnswer::Command(c)) => {
+                if matches!(c, Command::File(FileCommand::ExportTiers { .. })) {
+                    w.export.open = false;
+                }
+                commands.push(c);
+            }
+            Some(PathAnswer::Mapping(p)) => w.import.set_mapping(p),
+            Some(PathAnswer::CsvFiles(f)) => w.import.set_files(f),
+            None => {}
         }
     }
 
@@ -431,6 +473,11 @@ impl GraspApp {
     /// The import dialog.
     pub fn import_dialog(&self) -> &ImportDialog {
         &self.windows.import
+    }
+
+    /// The path window (what it asks, its text and error).
+    pub fn path_prompt(&self) -> &PathPrompt {
+        &self.windows.path
     }
 
     /// The tier import dialog, while it is shown.

@@ -2,13 +2,15 @@
 //! tiers` and `grasplab import tiers` ([`crate::ingest::tiers`]):
 //!
 //! - [`ExportDialog`]: the reference and the hypothesis of the current or of
-//!   every demonstration; Export asks where and pushes [`FileCommand::ExportTiers`];
+//!   every demonstration; Export asks where (the [`super::path_prompt`]
+//!   window), whose answer is [`crate::app::FileCommand::ExportTiers`];
 //! - [`TierImportDialog`]: pick a tier of a file read by the app
 //!   ([`TierFile`]); its button pushes [`EditCommand::ReplaceReference`].
 
+use super::path_prompt::PathRequest;
 use super::windows::{AppWindow, WindowContext};
 use crate::app::tier_file::TierFile;
-use crate::app::{Command, EditCommand, FileCommand};
+use crate::app::{Command, EditCommand};
 use crate::data::Session;
 use crate::ingest::tiers::{TierFormat, EXPORT_FORMATS};
 
@@ -21,17 +23,20 @@ pub struct ExportDialog {
     pub format: TierFormat,
     /// Every demonstration (else the current one).
     pub all: bool,
+    /// Where to export, asked for (the shell opens the path window on it).
+    pub asked: Option<PathRequest>,
 }
 
 impl Default for ExportDialog {
     fn default() -> Self {
-        Self { open: false, format: TierFormat::Eaf, all: false }
+        Self { open: false, format: TierFormat::Eaf, all: false, asked: None }
     }
 }
 
 impl ExportDialog {
-    /// Draws the window; Export asks where (rfd) and pushes [`Command::ExportTiers`].
-    pub fn ui(&mut self, ctx: &egui::Context, current: Option<&str>, commands: &mut Vec<Command>) {
+    /// Draws the window; Export asks where (the path window), whose answer
+    /// is [`crate::app::FileCommand::ExportTiers`].
+    pub fn ui(&mut self, ctx: &egui::Context, current: Option<&str>) {
         if !self.open {
             return;
         }
@@ -45,20 +50,9 @@ impl ExportDialog {
             ui.radio_value(&mut self.all, false, format!("This demonstration ({})", current.unwrap_or("none")));
             ui.radio_value(&mut self.all, true, "Every demonstration (into a folder)");
             if ui.button("Export…").clicked() {
-                let dest = if self.all {
-                    rfd::FileDialog::new().set_title("Export the tiers into a folder").pick_folder()
-                } else {
-                    let ext = crate::ingest::tiers::extension(self.format);
-                    rfd::FileDialog::new()
-                        .set_title("Export the tiers")
-                        .set_file_name(format!("{}.{ext}", current.unwrap_or("tiers")))
-                        .add_filter(ext, &[ext])
-                        .save_file()
-                };
-                if let Some(dest) = dest {
-                    commands.push(FileCommand::ExportTiers { format: self.format, all: self.all, dest }.into());
-                    self.open = false;
-                }
+                let ext = crate::ingest::tiers::extension(self.format);
+                let suggested = format!("{}.{ext}", current.unwrap_or("tiers"));
+                self.asked = Some(PathRequest::ExportTiers { format: self.format, all: self.all, suggested });
             }
         });
         if !open {
@@ -142,7 +136,7 @@ impl AppWindow for TierImportWindow {
 }
 
 impl AppWindow for ExportDialog {
-    fn show(&mut self, ctx: &egui::Context, app: &WindowContext<'_>, commands: &mut Vec<Command>) {
-        self.ui(ctx, app.state.selected_id(), commands);
+    fn show(&mut self, ctx: &egui::Context, app: &WindowContext<'_>, _commands: &mut Vec<Command>) {
+        self.ui(ctx, app.state.selected_id());
     }
 }
