@@ -1,5 +1,9 @@
 //! The tactile heatmap: the 16 pads on a palmar outline of the hand, coloured
-//! from blue (off) to bright orange (maximum), masked pads much darker (thesis 5.2.1).
+//! by the viridis map (dark violet when off, through blue and green, to yellow
+//! at maximum: lightness rises evenly, so a middle value never looks grey or
+//! off, as the thesis's blue-to-orange blend in RGB did), with a gradient
+//! legend and ticks beside it; masked pads in a pink that is on no part of the
+//! map and stands out from the dark background (thesis 5.2.1 drew them darker).
 //!
 //! The layout comes from the same [`HandSkeleton`] as the simulator and the 3D
 //! view, posed flat and seen from the palm, so every pad sits where its anchor is.
@@ -9,15 +13,60 @@ use egui::{Color32, Pos2, Rect, Sense, Stroke, Vec2};
 use crate::app::loaded::PadReading;
 use crate::sim::hand::{HandPose, HandSkeleton};
 
-/// A pad's colour for a calibrated value in 0..1: blue when off, bright orange
-/// at maximum; masked (faulty) pads are drawn much darker.
+/// The colour of a masked (faulty, left out of recognition) pad: on no part
+/// of the map, and far from the background and the skin.
+pub const MASKED_COLOR: Color32 = Color32::from_rgb(226, 82, 170);
+/// The colour of a pad the session's profile has no channel for.
+pub const NO_CHANNEL_COLOR: Color32 = Color32::from_gray(40);
+
+/// A pad's colour for a calibrated value in 0..1 (viridis; outside 0..1 and
+/// non-finite values are clamped, NaN as off); masked pads are [`MASKED_COLOR`].
 pub fn heat_color(value: f32, masked: bool) -> Color32 {
-    const OFF: [f32; 3] = [30.0, 70.0, 200.0];
-    const MAX: [f32; 3] = [255.0, 150.0, 20.0];
+    if masked {
+        return MASKED_COLOR;
+    }
     let v = if value.is_finite() { value.clamp(0.0, 1.0) } else { 0.0 };
-    let dim = if masked { 0.3 } else { 1.0 };
-    let ch = |k: usize| ((OFF[k] + v * (MAX[k] - OFF[k])) * dim).round() as u8;
-    Color32::from_rgb(ch(0), ch(1), ch(2))
+    let c = colorous::VIRIDIS.eval_continuous(f64::from(v));
+    Color32::from_rgb(c.r, c.g, c.b)
+}
+
+/// The legend's tick values.
+pub const LEGEND_TICKS: [f32; 5] = [0.0, 0.25, 0.5, 0.75, 1.0];
+/// The width the legend takes at the right of the heatmap.
+pub const LEGEND_WIDTH: f32 = 64.0;
+
+/// Draws the colour legend into `rect`: the gradient as a vertical bar
+/// (0 at the bottom), ticks with their values, and swatches for masked
+/// pads and pads without a channel below it.
+pub fn draw_legend(painter: &egui::Painter, rect: Rect, text: Color32) {
+    let font = egui::FontId::proportional(10.0);
+    let swatches = 2.0 * 16.0;
+    let bar = Rect::from_min_max(
+        Pos2::new(rect.left() + 4.0, rect.top() + 14.0),
+        Pos2::new(rect.left() + 16.0, (rect.bottom() - swatches - 10.0).max(rect.top() + 40.0)),
+    );
+    painter.text(Pos2::new(rect.left() + 2.0, rect.top()), egui::Align2::LEFT_TOP, "pressure", font.clone(), text);
+    // The gradient as thin horizontal bands.
+    let steps = (bar.height() as usize).clamp(2, 256);
+    for k in 0..steps {
+        let (t0, t1) = (k as f32 / steps as f32, (k + 1) as f32 / steps as f32);
+        let band = Rect::from_min_max(
+            Pos2::new(bar.left(), bar.bottom() - t1 * bar.height()),
+            Pos2::new(bar.right(), bar.bottom() - t0 * bar.height() + 0.5),
+        );
+        painter.rect_filled(band, 0.0, heat_color((t0 + t1) / 2.0, false));
+    }
+    painter.rect_stroke(bar, 0.0, Stroke::new(1.0, Color32::from_gray(110)), egui::StrokeKind::Outside);
+    for t in LEGEND_TICKS {
+        let y = bar.bottom() - t * bar.height();
+        painter.line_segment([Pos2::new(bar.right(), y), Pos2::new(bar.right() + 4.0, y)], Stroke::new(1.0, text));
+        painter.text(Pos2::new(bar.right() + 6.0, y), egui::Align2::LEFT_CENTER, format!("{t}"), font.clone(), text);
+    }
+    for (k, (fill, label)) in [(MASKED_COLOR, "masked"), (NO_CHANNEL_COLOR, "none")].into_iter().enumerate() {
+        let c = Pos2::new(bar.center().x, bar.bottom() + 14.0 + 16.0 * k as f32);
+        painter.circle(c, 6.0, fill, Stroke::new(1.0, Color32::from_gray(110)));
+        painter.text(Pos2::new(c.x + 10.0, c.y), egui::Align2::LEFT_CENTER, label, font.clone(), text);
+    }
 }
 
 /// One pad of the 2D layout, in millimetres seen from the palm (x radial to the right, y distal up).
@@ -106,11 +155,18 @@ fn fit_transform(bounds: [f32; 4], rect: Rect) -> impl Fn([f32; 2]) -> Pos2 + Co
     move |p: [f32; 2]| Pos2::new(cx + p[0] * scale, cy - p[1] * scale)
 }
 
-/// Draws the heatmap into all of `ui`'s available space; `readings` follow the layout's pads.
-/// Hovering a pad shows its name and value.
+/// Draws the heatmap into all of `ui`'s available space, with its legend at
+/// the right; `readings` follow the layout's pads. Hovering a pad shows its
+/// name and value.
 pub fn heatmap_ui(ui: &mut egui::Ui, layout: &PalmarLayout, readings: &[PadReading]) {
     let size = ui.available_size().max(Vec2::splat(60.0));
-    let (rect, response) = ui.allocate_exact_size(size, Sense::hover());
+    let (whole, response) = ui.allocate_exact_size(size, Sense::hover());
+    let legend_w = if whole.width() > 3.0 * LEGEND_WIDTH { LEGEND_WIDTH } else { 0.0 };
+    let rect = Rect::from_min_max(whole.min, Pos2::new(whole.right() - legend_w, whole.bottom()));
+    if legend_w > 0.0 {
+        let legend = Rect::from_min_max(Pos2::new(rect.right(), whole.top()), whole.max);
+        draw_legend(&ui.painter_at(legend), legend, ui.visuals().text_color());
+    }
     let painter = ui.painter_at(rect);
     let to_screen = fit_transform(layout.bounds, rect);
     let scale = (to_screen([1.0, 0.0]).x - to_screen([0.0, 0.0]).x).abs();
@@ -136,9 +192,16 @@ pub fn heatmap_ui(ui: &mut egui::Ui, layout: &PalmarLayout, readings: &[PadReadi
         let r = pad.radius * scale;
         let fill = match reading.value {
             Some(v) => heat_color(v as f32, reading.masked),
-            None => Color32::from_gray(40),
+            None => NO_CHANNEL_COLOR,
         };
         painter.circle(c, r, fill, Stroke::new(1.0, Color32::from_gray(20)));
+        if reading.masked {
+            // A cross as well: "left out" reads without the legend.
+            let d = r * 0.5;
+            let st = Stroke::new((r * 0.15).clamp(1.0, 3.0), Color32::from_gray(30));
+            painter.line_segment([c + Vec2::new(-d, -d), c + Vec2::new(d, d)], st);
+            painter.line_segment([c + Vec2::new(-d, d), c + Vec2::new(d, -d)], st);
+        }
         if hover.is_some_and(|h| h.distance(c) <= r) {
             hovered = Some(k);
         }
@@ -159,16 +222,69 @@ pub fn heatmap_ui(ui: &mut egui::Ui, layout: &PalmarLayout, readings: &[PadReadi
 mod tests {
     use super::*;
 
+    /// Oklab L, a, b of an sRGB colour (Björn Ottosson's matrices).
+    fn oklab(c: Color32) -> [f32; 3] {
+        let lin = |u: u8| {
+            let x = f32::from(u) / 255.0;
+            if x <= 0.04045 {
+                x / 12.92
+            } else {
+                ((x + 0.055) / 1.055).powf(2.4)
+            }
+        };
+        let (r, g, b) = (lin(c.r()), lin(c.g()), lin(c.b()));
+        let l = (0.412_221_46 * r + 0.536_332_55 * g + 0.051_445_995 * b).cbrt();
+        let m = (0.211_903_5 * r + 0.680_699_5 * g + 0.107_396_96 * b).cbrt();
+        let s = (0.088_302_46 * r + 0.281_718_85 * g + 0.629_978_7 * b).cbrt();
+        [
+            0.210_454_26 * l + 0.793_617_8 * m - 0.004_072_047 * s,
+            1.977_998_5 * l - 2.428_592_2 * m + 0.450_593_7 * s,
+            0.025_904_037 * l + 0.782_771_77 * m - 0.808_675_77 * s,
+        ]
+    }
+
+    fn chroma(c: Color32) -> f32 {
+        let [_, a, b] = oklab(c);
+        a.hypot(b)
+    }
+
+    fn distance(x: Color32, y: Color32) -> f32 {
+        let (p, q) = (oklab(x), oklab(y));
+        ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
+    }
+
     #[test]
-    fn colours_run_from_blue_to_orange_and_masked_is_darker() {
-        let off = heat_color(0.0, false);
-        let max = heat_color(1.0, false);
-        assert!(off.b() > off.r(), "off is blue");
-        assert!(max.r() > 240 && max.g() > 120 && max.b() < 60, "max is bright orange");
-        let m = heat_color(1.0, true);
-        assert!(u32::from(m.r()) + u32::from(m.g()) < (u32::from(max.r()) + u32::from(max.g())) / 2);
-        assert_eq!(heat_color(f32::NAN, false), off);
-        assert_eq!(heat_color(7.0, false), max);
+    fn the_map_rises_in_lightness_and_its_middle_is_not_grey() {
+        let map: Vec<Color32> = (0..=20).map(|k| heat_color(k as f32 / 20.0, false)).collect();
+        let light: Vec<f32> = map.iter().map(|&c| oklab(c)[0]).collect();
+        for w in light.windows(2) {
+            assert!(w[1] > w[0], "lightness rises: {light:?}");
+        }
+        // The whole range of lightness is used: off is dark, maximum bright.
+        assert!(light[0] < 0.35 && light[20] > 0.9, "{light:?}");
+        // Every value has colour (the old RGB blend's 0.42 was nearly grey).
+        let old_blend_042 = Color32::from_rgb(125, 104, 124);
+        assert!(chroma(old_blend_042) < 0.04, "{}", chroma(old_blend_042));
+        assert!(map.iter().all(|&c| chroma(c) > 0.07) && chroma(heat_color(0.42, false)) > 0.07);
+        // Neighbouring tenths are told apart.
+        for k in 0..10 {
+            let (a, b) = (heat_color(k as f32 / 10.0, false), heat_color((k + 1) as f32 / 10.0, false));
+            assert!(distance(a, b) > 0.05, "{k}: {a:?} {b:?}");
+        }
+        assert_eq!(heat_color(f32::NAN, false), map[0]);
+        assert_eq!(heat_color(7.0, false), map[20]);
+    }
+
+    #[test]
+    fn masked_pads_stand_out_from_the_map_and_the_background() {
+        let masked = heat_color(0.5, true);
+        assert_eq!(masked, MASKED_COLOR);
+        let background = egui::Visuals::dark().panel_fill;
+        assert!(distance(masked, background) > 0.4, "{}", distance(masked, background));
+        for k in 0..=20 {
+            let c = heat_color(k as f32 / 20.0, false);
+            assert!(distance(masked, c) > 0.15, "{k}: {c:?} {}", distance(masked, c));
+        }
     }
 
     #[test]
