@@ -133,3 +133,34 @@ fn an_unreadable_session_shows_an_error_and_the_app_carries_on() {
     assert!(h.state().error().is_none());
     h.get_by_label("No session open: Open session…");
 }
+
+/// The app at `w` x `h` on the sample, after a few frames (the panels settle
+/// on the timeline's measured height).
+fn harness_sized(w: f32, h: f32) -> Harness<'static, GraspApp> {
+    let path = sample();
+    let mut harness =
+        Harness::builder().with_size(egui::vec2(w, h)).build_eframe(move |cc| GraspApp::new(cc, Some(&path)));
+    for _ in 0..4 {
+        harness.run();
+    }
+    harness
+}
+
+#[test]
+fn in_a_small_window_the_plots_go_before_the_timeline() {
+    // At the usual size both show.
+    let big = harness_sized(1280.0, 860.0);
+    assert_eq!(big.state().channels().plots_drawn(), 2, "both plots at the usual size");
+    for (w, h) in [(500.0, 350.0), (640.0, 480.0)] {
+        let small = harness_sized(w, h);
+        let t = small.get_by_label("Timeline").rect();
+        assert!(t.width() > 100.0 && t.height() > 40.0, "{w}x{h}: the timeline is drawn: {t:?}");
+        assert!(t.top() >= 0.0 && t.bottom() <= h, "{w}x{h}: inside the window: {t:?}");
+        // Its playback buttons too.
+        let play = small.get_by_label("Play").rect();
+        assert!(play.bottom() <= h, "{w}x{h}: {play:?}");
+    }
+    // At 500x350 no plot fits beside the timeline and the pads' minimum.
+    let small = harness_sized(500.0, 350.0);
+    assert_eq!(small.state().channels().plots_drawn(), 0);
+}

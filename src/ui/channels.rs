@@ -24,6 +24,21 @@ use crate::app::{Command, LoadedSession, TimeCommand};
 
 /// The height of one plot, in points.
 pub const PLOT_HEIGHT: f32 = 96.0;
+/// The height of the picker row above the plots (with the panel's margins).
+pub const PICKER_HEIGHT: f32 = 34.0;
+/// The height one more plot takes in the panel (with the spacing).
+pub const PLOT_SLOT: f32 = PLOT_HEIGHT + 8.0;
+
+/// How many plots fit in `height` points of panel (with the picker row);
+/// `None` when not even the picker row fits and the panel is left out
+/// (small windows: the plots go before the timeline does).
+pub fn plots_fitting(height: f32) -> Option<usize> {
+    if height < PICKER_HEIGHT {
+        None
+    } else {
+        Some(((height - PICKER_HEIGHT) / PLOT_SLOT).floor() as usize)
+    }
+}
 
 /// The channels shown before the user picks any: one finger flexion and the
 /// pad under it, so a fresh window shows what the plots are for.
@@ -237,9 +252,21 @@ pub struct ChannelPanel {
     /// The last plot's data area (left and right x), to check it against
     /// the timeline's bars.
     last_area: Option<(f32, f32)>,
+    /// How many plots the last frame drew (fewer than chosen in a small window).
+    drawn: usize,
 }
 
 impl ChannelPanel {
+    /// How many plots the last frame drew.
+    pub fn plots_drawn(&self) -> usize {
+        self.drawn
+    }
+
+    /// The panel was left out this frame (no room): no plot drawn.
+    pub fn left_out(&mut self) {
+        self.drawn = 0;
+    }
+
     /// The last drawn plot's data area (left and right x, points).
     pub fn last_data_area(&self) -> Option<(f32, f32)> {
         self.last_area
@@ -287,7 +314,8 @@ impl ChannelPanel {
     }
 
     /// Draws the picker and one plot per kind of chosen channel (angles in
-    /// degrees, pads 0..1); pushes seeks and view changes.
+    /// degrees, pads 0..1), at most `max_plots` of them (the window's room,
+    /// see [`plots_fitting`]); pushes seeks and view changes.
     #[allow(clippy::too_many_arguments)]
     pub fn ui(
         &mut self,
@@ -297,6 +325,7 @@ impl ChannelPanel {
         axis: &TimeAxis,
         view: TimeView,
         frame: usize,
+        max_plots: usize,
         commands: &mut Vec<Command>,
     ) {
         let profile = &loaded.session.profile;
@@ -309,17 +338,18 @@ impl ChannelPanel {
             .collect();
         // Envelopes of channels no longer shown (or of another demonstration) go.
         self.cache.retain(|e| e.demo == demo.id && e.dir == loaded.dir && chosen.contains(&e.channel));
-        ui.add_space(4.0);
-        self.picker_ui(ui, loaded, &chosen);
-
         let is_pad = |c: &usize| profile.channels[*c].kind == ChannelKind::TactilePad;
         let angles: Vec<usize> = chosen.iter().copied().filter(|c| !is_pad(c)).collect();
         let pads: Vec<usize> = chosen.iter().copied().filter(is_pad).collect();
+        let groups: Vec<_> =
+            [("angles", "deg", angles), ("pads", "0-1", pads)].into_iter().filter(|(_, _, g)| !g.is_empty()).collect();
+        let hidden = groups.len().saturating_sub(max_plots);
+        ui.add_space(4.0);
+        self.picker_ui(ui, loaded, &chosen, hidden);
+
         let mut last_points = (0, 0);
-        for (name, unit, group) in [("angles", "deg", angles), ("pads", "0-1", pads)] {
-            if group.is_empty() {
-                continue;
-            }
+        self.drawn = groups.len().min(max_plots);
+        for (name, unit, group) in groups.into_iter().take(max_plots) {
             let plot = PlotRequest { name, unit, channels: &group, axis, view, t_frame: axis.frame_start(frame) };
             let (points, columns) = self.plot_ui(ui, loaded, demo, &plot, commands);
             last_points = (last_points.0.max(points), last_points.1.max(columns));
@@ -328,7 +358,7 @@ impl ChannelPanel {
     }
 
     /// The channel picker: a menu of checkboxes per kind of channel.
-    fn picker_ui(&mut self, ui: &mut egui::Ui, loaded: &LoadedSession, chosen: &[usize]) {
+    fn picker_ui(&mut self, ui: &mut egui::Ui, loaded: &LoadedSession, chosen: &[usize], hidden: usize) {
         let profile = &loaded.session.profile;
         ui.horizontal(|ui| {
             ui.strong("Channels");
@@ -349,6 +379,9 @@ impl ChannelPanel {
             }
             if chosen.is_empty() {
                 ui.weak("none chosen");
+            }
+            if hidden > 0 {
+                ui.weak(format!("{hidden} plot{} hidden: the window is too small", if hidden == 1 { "" } else { "s" }));
             }
         });
     }

@@ -67,6 +67,10 @@ use tier_files::{ExportDialog, TierImportDialog, TierImportWindow};
 use training::TrainingPanel;
 use windows::{AppWindow, WindowContext};
 
+/// The height the tactile pads and the 3D hand keep before the channel
+/// plots show (the plots go first in a small window, the timeline last).
+pub const CENTRAL_MIN_HEIGHT: f32 = 140.0;
+
 /// The window size the app opens with.
 pub const INITIAL_SIZE: [f32; 2] = [1280.0, 860.0];
 
@@ -151,6 +155,9 @@ pub struct GraspApp {
     menu: Vec<MenuEntry>,
     shortcuts: ShortcutTable,
     windows: Windows,
+    /// The timeline panel's height in the last frame (the room the other
+    /// bottom panel leaves it).
+    timeline_height: Option<f32>,
 }
 
 impl GraspApp {
@@ -195,6 +202,7 @@ impl GraspApp {
             menu: file_menu_entries(),
             shortcuts: ShortcutTable::default(),
             windows: Windows::new(native),
+            timeline_height: None,
         };
         if let Some(dir) = session_dir {
             let effects = app.state.open(dir);
@@ -321,7 +329,9 @@ impl GraspApp {
             return;
         };
         let view = &self.state.view;
-        egui::Panel::left("browser").resizable(true).default_size(250.0).show(ui, |ui| {
+        let width = ui.available_width();
+        let browser = egui::Panel::left("browser").resizable(true).default_size(250f32.min(width * 0.3));
+        browser.max_size((width * 0.5).max(120.0)).show(ui, |ui| {
             browser::browser_ui(ui, loaded, view.selected(), &mut self.browser, commands);
         });
         let Some(demo) = view.demo(loaded) else {
@@ -331,13 +341,23 @@ impl GraspApp {
             return;
         };
         let frame = view.frame();
-        // Added before the timeline's panel so that it sits below it.
-        egui::Panel::bottom("channels").resizable(false).show(ui, |ui| {
-            self.channels.ui(ui, loaded, demo, view.axis(), view.time_view(), frame, commands);
-        });
-        egui::Panel::bottom("timeline").resizable(false).show(ui, |ui| {
+        // The timeline is the last thing to shrink: the plots get what is
+        // left after it and the central panel's minimum (none at all when
+        // not even their picker row fits).
+        let timeline_height = self.timeline_height.unwrap_or(220.0);
+        let spare = ui.available_height() - timeline_height - CENTRAL_MIN_HEIGHT;
+        if let Some(max_plots) = channels::plots_fitting(spare) {
+            // Added before the timeline's panel so that it sits below it.
+            egui::Panel::bottom("channels").resizable(false).show(ui, |ui| {
+                self.channels.ui(ui, loaded, demo, view.axis(), view.time_view(), frame, max_plots, commands);
+            });
+        } else {
+            self.channels.left_out();
+        }
+        let shown = egui::Panel::bottom("timeline").resizable(false).show(ui, |ui| {
             timeline::timeline_panel(ui, &self.state, demo, commands);
         });
+        self.timeline_height = Some(shown.response.rect.height());
         let (hand, scene) = (&mut self.hand, &self.scene);
         egui::CentralPanel::default().show(ui, |ui| {
             ui.columns(2, |cols| {
@@ -458,6 +478,11 @@ impl GraspApp {
     /// The training window's state, to change (tests set up its form here).
     pub fn training_mut(&mut self) -> &mut TrainingPanel {
         &mut self.windows.training
+    }
+
+    /// The channel plots' panel state.
+    pub fn channels(&self) -> &channels::ChannelPanel {
+        &self.channels
     }
 
     /// The channel plots' panel state (which channels are shown).
