@@ -12,6 +12,7 @@ use std::time::{Duration, Instant};
 use egui::Role;
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
+use grasplab::app::{EditCommand, FileCommand, TrainingCommand, ViewCommand};
 use grasplab::ui::training::accuracy_cell;
 use grasplab::ui::{browser, GraspApp};
 
@@ -34,6 +35,15 @@ fn harness() -> (Harness<'static, GraspApp>, tempfile::TempDir) {
 
 fn model_set_names(h: &Harness<'_, GraspApp>) -> Vec<String> {
     h.state().session().map(|l| l.session.model_sets.iter().map(|m| m.name.clone()).collect()).unwrap_or_default()
+}
+
+/// Whether none of `ids` shows `run`'s hypothesis (the run is not adopted).
+fn not_adopted(h: &Harness<'_, GraspApp>, run: &str, ids: &[String]) -> bool {
+    let loaded = h.state().session().expect("open");
+    ids.iter().all(|id| {
+        let d = loaded.session.demonstration(id).expect("test demo");
+        d.hypothesis.as_ref().is_none_or(|x| x.model_set != run)
+    })
 }
 
 /// Sets a labelled number field the way assistive technology does.
@@ -107,13 +117,15 @@ fn a_small_run_trains_in_the_background_and_shows_its_results() {
     let errors = run.evaluation.errors.iter().filter(|e| e.reference == rl && e.hypothesis == hl).count();
     assert_eq!(errors, if r == c { 0 } else { conf.counts[r][c] });
     h.get_by_label(&format!("{} recognised as {}: {errors} errors", conf.labels[r], conf.labels[c]));
-    // Nothing changed in the session until the run is adopted.
-    assert_eq!(model_set_names(&h), before);
+    // The run is kept with the session (its model set beside the others),
+    // but the demonstrations' hypotheses stay the adopted ones until it is adopted.
+    let mut expected = before.clone();
+    expected.push("run-1".into());
+    assert_eq!(model_set_names(&h), expected);
+    assert!(not_adopted(&h, "run-1", &run.test_ids));
 
     h.get_by_label("Adopt run-1").click_accesskit();
     h.run();
-    let mut expected = before.clone();
-    expected.push("run-1".into());
     assert_eq!(model_set_names(&h), expected);
     let loaded = h.state().session().expect("still open");
     for id in &run.test_ids {
@@ -214,10 +226,71 @@ fn adapting_to_a_user_shows_the_accuracy_before_and_after_and_adopts() {
     // The section says before and after; the table has the before row.
     h.get_by_label_contains(&format!("User1's test demonstrations {} before", accuracy_cell(&a.before.counts)));
     h.get_by_label("before adaptation");
-    assert_eq!(model_set_names(&h), before, "nothing changes until adopted");
-    h.get_by_label("Adopt run-1-User1").click_accesskit();
-    h.run();
     let mut expected = before.clone();
     expected.push("run-1-User1".into());
+    assert_eq!(model_set_names(&h), expected, "the run is kept with the session");
+    assert!(not_adopted(&h, "run-1-User1", &run.test_ids), "no hypothesis changes until adopted");
+    h.get_by_label("Adopt run-1-User1").click_accesskit();
+    h.run();
     assert_eq!(model_set_names(&h), expected);
+    assert!(!not_adopted(&h, "run-1-User1", &run.test_ids));
+}
+
+#[test]
+fn runs_are_kept_with_the_session_and_shown_as_a_tier() {
+    let (mut h, copy) = harness();
+    for group in ["Grasps", "RLS", "GARBAGE"] {
+        set_number(&mut h, group, 3.0);
+    }
+    set_number(&mut h, "Iterations", 2.0);
+    h.get_by_label("Start training").click();
+    h.run();
+    wait_for_run(&mut h);
+    let run = h.state().jobs().runs()[0].result.clone();
+    assert!(h.state().is_dirty(), "keeping the run is a change of the session");
+    assert_eq!(h.state().undo_name(), Some("keep run-1"));
+
+    // Undo takes it out of the session and the window; redo brings it back.
+    h.state_mut().apply(EditCommand::Undo);
+    h.run();
+    assert!(h.state().jobs().runs().is_empty() && !model_set_names(&h).contains(&"run-1".to_string()));
+    h.state_mut().apply(EditCommand::Redo);
+    h.run();
+    assert_eq!(h.state().jobs().runs().len(), 1);
+
+    // "Show run-1": its hypotheses as a tier below the reference (one more tier).
+    let one_test_demo = run.test_ids[0].clone();
+    let k = h.state().session().expect("open").session.demonstrations.iter().position(|d| d.id == one_test_demo);
+    h.state_mut().apply(ViewCommand::SelectDemo(k.expect("the test demonstration")));
+    h.run();
+    let before = h.get_by_label("Timeline").rect().height();
+    h.get_by_label("Show run-1").click_accesskit();
+    h.run();
+    assert_eq!(h.state().state().view.shown_run(), Some("run-1"));
+    let after = h.get_by_label("Timeline").rect().height();
+    assert!(after > before + 20.0, "a third tier: {before} -> {after}");
+    h.get_by_label("Bottom tier: the hypotheses of training run run-1");
+
+    // Saved and opened again (a restart): the run is listed with its scores.
+    h.state_mut().apply(FileCommand::Save);
+    h.run();
+    assert!(!h.state().is_dirty());
+    drop(h);
+    let dir = copy.path().to_path_buf();
+    let mut again =
+        Harness::builder().with_size(egui::vec2(1400.0, 1000.0)).build_eframe(move |cc| GraspApp::new(cc, Some(&dir)));
+    again.run();
+    let runs = again.state().jobs().runs().to_vec();
+    assert_eq!(runs.len(), 1, "the kept run is listed after a restart");
+    let r = &runs[0].result;
+    assert_eq!((r.models.name.as_str(), r.states), ("run-1", 3));
+    assert_eq!(r.hypotheses, run.hypotheses);
+    assert_eq!(r.test_ids, run.test_ids);
+    assert_eq!(r.evaluation.counts, run.evaluation.counts);
+    assert_eq!(r.per_user, run.per_user);
+    assert_eq!(again.state().jobs().next_name(), "run-2", "a new run does not take the kept run's name");
+    // It can be adopted from there.
+    again.state_mut().apply(TrainingCommand::Adopt(0));
+    again.run();
+    assert!(!not_adopted(&again, "run-1", &r.test_ids));
 }

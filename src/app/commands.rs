@@ -53,6 +53,9 @@ pub enum ViewCommand {
     SelectDemo(usize),
     /// Show or hide the shortcut window.
     ToggleHelp,
+    /// Show a kept training run's hypotheses as a tier below the reference
+    /// (by the run's name), or no run tier.
+    ShowRun(Option<String>),
 }
 
 /// Label correction and the other changes of the session's data: each

@@ -81,8 +81,20 @@ impl AppState {
 
     /// The reducer: applies one command and returns what the shell must do.
     pub fn apply(&mut self, command: impl Into<Command>) -> Vec<Effect> {
+        let effects = self.apply_command(command.into());
+        self.sync_runs();
+        effects
+    }
+
+    /// The training window lists the runs kept in the session as it is now
+    /// (after an undo, a redo, an opened session, another process's change).
+    fn sync_runs(&mut self) {
+        self.training.sync(self.document.loaded().map(|l| (&l.session, l.dir.as_path())));
+    }
+
+    fn apply_command(&mut self, command: Command) -> Vec<Effect> {
         let (doc, view) = (&mut self.document, &mut self.view);
-        match command.into() {
+        match command {
             Command::Time(c) => view.apply_time(c, doc.loaded()),
             Command::View(c) => {
                 view.apply_view(c, doc.loaded());
@@ -118,9 +130,11 @@ impl AppState {
     /// processes' changes to the session, and advances playback by `dt`
     /// seconds; asks for a repaint while playing.
     pub fn tick(&mut self, dt: f64) -> Vec<Effect> {
-        self.training.poll();
+        let finished = self.training.poll();
+        training_jobs::keep_finished(&mut self.document, &mut self.view, &mut self.training, finished);
         training_jobs::start_progressive(&self.document, &mut self.training);
         let mut effects = self.merge_outside(|doc| doc.poll_outside(false));
+        self.sync_runs();
         if self.view.advance(dt) {
             effects.push(Effect::Repaint);
         }
@@ -150,12 +164,24 @@ impl AppState {
 
     /// Opens the session in `dir` (see [`file::Files::open`]).
     pub fn open(&mut self, dir: &Path) -> Vec<Effect> {
-        self.files().open(dir)
+        let effects = self.files().open(dir);
+        self.sync_runs();
+        effects
     }
 
     /// Shows a session just read or built in memory (see [`file::Files::open_loaded`]).
     pub fn open_loaded(&mut self, l: LoadedSession) -> Vec<Effect> {
-        self.files().open_loaded(l)
+        let effects = self.files().open_loaded(l);
+        self.sync_runs();
+        effects
+    }
+
+    /// Blocks until the training run under way ends and keeps its results
+    /// in the session, as [`Self::tick`] does once a frame (tests).
+    pub fn wait_training(&mut self) {
+        let finished = self.training.wait();
+        training_jobs::keep_finished(&mut self.document, &mut self.view, &mut self.training, finished);
+        self.sync_runs();
     }
 
     /// Opens the session to start with: `explicit` when given, else the last

@@ -425,7 +425,7 @@ fn adapting_to_a_user_runs_in_the_background_and_adopting_it_is_undoable() {
     };
     s.apply(TrainingCommand::Adapt(Box::new(request.clone())));
     assert!(s.training.active().is_some(), "{:?}", s.training.message());
-    s.training.wait();
+    s.wait_training();
     assert_eq!(s.training.message(), Some("adapted finished"));
     let run = &s.training.runs()[0];
     let a = run.result.adaptation.as_ref().expect("an adaptation");
@@ -435,8 +435,13 @@ fn adapting_to_a_user_runs_in_the_background_and_adopting_it_is_undoable() {
     let stored = l.session.model_sets.iter().find(|m| m.name == "adapted").expect("adopted");
     assert_eq!(stored.config["adapted"]["user"], serde_json::json!(user));
     assert_eq!(crate::pipeline::adapt::adapted_set_for(&l.session, &base, &user), Some("adapted"));
+    // Undo puts the hypotheses back; the run stays kept until its keep is undone too.
+    s.apply(EditCommand::Undo);
+    assert!(s.session().expect("open").session.model_sets.iter().any(|m| m.name == "adapted"));
+    assert_eq!(s.training.runs().len(), 1);
     s.apply(EditCommand::Undo);
     assert!(s.session().expect("open").session.model_sets.iter().all(|m| m.name != "adapted"));
+    assert!(s.training.runs().is_empty(), "an undone keep takes the run out of the list");
     // A request naming another user's demonstration is refused with a message, nothing runs.
     let other = session.demonstrations.iter().find(|d| d.user != user).expect("other").id.clone();
     s.apply(TrainingCommand::Adapt(Box::new(training_run::AdaptRequest { adapt_ids: vec![other], ..request })));
@@ -469,7 +474,7 @@ fn progressive_mode_adapts_after_each_accepted_demonstration_of_the_user() {
     assert!(s.training.active().is_none(), "nothing runs before a demonstration is accepted");
     s.apply(EditCommand::AcceptHypothesis);
     assert!(s.training.active().is_some(), "{:?}", s.training.message());
-    s.training.wait();
+    s.wait_training();
     let name = format!("progressive-{}-1", shown.user);
     assert_eq!(s.training.message(), Some(format!("{name} finished").as_str()));
     let run = &s.training.runs()[0].result;

@@ -2,6 +2,16 @@
 //! background ([`TrainingRun`]) and the finished ones kept side by side, and
 //! the training commands: start a run on a snapshot of the open session,
 //! cancel it, adopt a finished run's models as one undoable change.
+//!
+//! A finished run is kept with the session it was trained on (issue 12 item
+//! 10): its model set goes into the session's model sets, its test-split
+//! hypotheses into the results, one undoable change ("keep run-3") through
+//! the document like every edit, so saving, the recovery file, undo and the
+//! merge of other processes' changes treat it as they treat model sets. Its
+//! model set's report carries what the window shows besides ([`KeptRun`],
+//! under [`KEPT_RUN_KEY`]); the demonstrations' hypotheses stay the adopted
+//! ones until the run is adopted. Opening the session lists its kept runs
+//! again ([`TrainingJobs::sync`]), scored against the reference as it is then.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -12,7 +22,132 @@ use super::edit;
 use super::history::{self, Change};
 use super::training_run::{self, AdaptRequest, RunEnd, RunRequest, RunResult, TrainingRun};
 use super::view::View;
-use crate::data::Session;
+use crate::data::{ModelSetRecord, RecognitionResult, Session};
+use crate::model::score::Evaluation;
+use crate::pipeline::adapt::AdaptSummary;
+use crate::pipeline::TrainedModels;
+
+/// The key of a kept run's facts in its model set's report.
+pub const KEPT_RUN_KEY: &str = "app_run";
+
+/// What a kept run's model set records besides its models (in its report,
+/// under [`KEPT_RUN_KEY`]): the rest of the [`RunResult`] but the scores,
+/// which are made again from the results and the reference.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct KeptRun {
+    /// Emitting states of the grasp models.
+    pub states: usize,
+    /// The demonstrations it was trained on.
+    pub train_ids: Vec<String>,
+    /// The demonstrations recognised, in order.
+    pub test_ids: Vec<String>,
+    /// Seconds spent training.
+    pub train_seconds: f64,
+    /// Seconds for the whole step.
+    pub seconds: f64,
+    /// The sweep it belongs to, if any.
+    pub sweep: Option<String>,
+    /// For an adaptation run: the set adapted, the user, the score before, what it did.
+    pub adaptation: Option<KeptAdaptation>,
+}
+
+/// An adaptation run's facts.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct KeptAdaptation {
+    /// The set adapted from.
+    pub base: String,
+    /// The user.
+    pub user: String,
+    /// The test demonstrations scored with the set before adaptation.
+    pub before: Evaluation,
+    /// What the adaptation did.
+    pub summary: AdaptSummary,
+}
+
+/// The model set record of a run, with its [`KeptRun`] facts in the report.
+pub fn kept_record(run: &RunResult, sweep: Option<&str>) -> anyhow::Result<ModelSetRecord> {
+    let mut record = run.models.to_record()?;
+    let kept = KeptRun {
+        states: run.states,
+        train_ids: run.train_ids.clone(),
+        test_ids: run.test_ids.clone(),
+        train_seconds: run.train_seconds,
+        seconds: run.seconds,
+        sweep: sweep.map(str::to_string),
+        adaptation: run.adaptation.as_ref().map(|a| KeptAdaptation {
+            base: a.base.clone(),
+            user: a.user.clone(),
+            before: a.before.clone(),
+            summary: a.summary.clone(),
+        }),
+    };
+    if let serde_json::Value::Object(map) = &mut record.report {
+        map.insert(KEPT_RUN_KEY.to_string(), serde_json::to_value(&kept)?);
+    }
+    Ok(record)
+}
+
+/// The kept-run facts of a model set, when it is a kept run.
+pub fn kept_facts(record: &ModelSetRecord) -> Option<KeptRun> {
+    serde_json::from_value(record.report.get(KEPT_RUN_KEY)?.clone()).ok()
+}
+
+/// A kept run read back from its session: its models, its hypotheses from
+/// the results, scored against the session's reference as it is now.
+pub fn read_kept(session: &Session, record: &ModelSetRecord) -> anyhow::Result<FinishedRun> {
+    let kept = kept_facts(record).ok_or_else(|| anyhow::anyhow!("model set {:?} is not a kept run", record.name))?;
+    let models = TrainedModels::from_record(record)?;
+    let mut test = Vec::new();
+    let mut hypotheses = Vec::new();
+    for id in &kept.test_ids {
+        let demo = session
+            .demonstration(id)
+            .ok_or_else(|| anyhow::anyhow!("run {:?}: the session has no demonstration {id:?}", record.name))?;
+        let result = session
+            .results
+            .iter()
+            .find(|r| r.model_set == record.name && &r.demo == id)
+            .ok_or_else(|| anyhow::anyhow!("run {:?}: no result for {id:?}", record.name))?;
+        test.push(demo);
+        hypotheses.push(result.segments.clone());
+    }
+    let evaluation = crate::pipeline::score(session, &test, &hypotheses);
+    let per_user = crate::experiment::report::per_user_counts(&evaluation, &test);
+    let adaptation = kept.adaptation.map(|a| {
+        Box::new(training_run::AdaptationOutcome { base: a.base, user: a.user, before: a.before, summary: a.summary })
+    });
+    let result = RunResult {
+        models,
+        states: kept.states,
+        train_ids: kept.train_ids,
+        test_ids: kept.test_ids,
+        hypotheses,
+        evaluation,
+        per_user,
+        train_seconds: kept.train_seconds,
+        seconds: kept.seconds,
+        adaptation,
+    };
+    Ok(FinishedRun { result, sweep: kept.sweep, session_dir: PathBuf::new() })
+}
+
+/// `session` with `run` kept: its model set (replacing one of the same name)
+/// and its results; the demonstrations' hypotheses are not touched.
+pub fn keep(session: &mut Session, run: &RunResult, sweep: Option<&str>) -> anyhow::Result<()> {
+    let record = kept_record(run, sweep)?;
+    let name = record.name.clone();
+    session.model_sets.retain(|m| m.name != name);
+    session.model_sets.push(record);
+    session.results.retain(|r| r.model_set != name);
+    for (id, segments) in run.test_ids.iter().zip(&run.hypotheses) {
+        session.results.push(RecognitionResult {
+            model_set: name.clone(),
+            demo: id.clone(),
+            segments: segments.clone(),
+        });
+    }
+    Ok(())
+}
 
 /// A finished step kept for comparison.
 #[derive(Debug, Clone, PartialEq)]
@@ -78,9 +213,51 @@ impl TrainingJobs {
         self.message = Some(m.into());
     }
 
-    /// The name the next run gets.
+    /// The name the next run gets (past every run kept in the open session).
     pub fn next_name(&self) -> String {
         format!("run-{}", self.started + 1)
+    }
+
+    /// Lists the runs kept in the open session (`dir`): those no longer in it
+    /// (an undone keep, another process) go, those not listed yet (just
+    /// opened, a redone keep) are read back. Runs trained on another session
+    /// stay as they are. Cheap when nothing changed (names compared).
+    pub fn sync(&mut self, loaded: Option<(&Session, &Path)>) {
+        let Some((session, dir)) = loaded else { return };
+        let kept: Vec<&ModelSetRecord> =
+            session.model_sets.iter().filter(|m| m.report.get(KEPT_RUN_KEY).is_some()).collect();
+        let listed: Vec<&str> = self.runs.iter().filter(|r| r.session_dir == dir).map(|r| r.name()).collect();
+        let names: Vec<&str> = kept.iter().map(|m| m.name.as_str()).collect();
+        if listed == names {
+            return;
+        }
+        let mut others = Vec::new();
+        let mut here = Vec::new();
+        for r in std::mem::take(&mut self.runs) {
+            if r.session_dir == dir {
+                here.push(r);
+            } else {
+                others.push(r);
+            }
+        }
+        for record in kept {
+            // Past every kept "run-N", so a new run never takes a kept run's name.
+            if let Some(n) = record.name.strip_prefix("run-").and_then(|n| n.parse::<usize>().ok()) {
+                self.started = self.started.max(n);
+            }
+            if let Some(k) = here.iter().position(|r| r.name() == record.name) {
+                others.push(here.swap_remove(k));
+                continue;
+            }
+            match read_kept(session, record) {
+                Ok(mut run) => {
+                    run.session_dir = dir.to_path_buf();
+                    others.push(run);
+                }
+                Err(e) => self.message = Some(format!("a kept run could not be read: {e:#}")),
+            }
+        }
+        self.runs = others;
     }
 
     /// Starts a run (one at a time: a second start while one runs is refused
@@ -133,15 +310,19 @@ impl TrainingJobs {
         }
     }
 
-    /// Takes in the background thread's news; called once a frame.
-    pub fn poll(&mut self) {
-        let Some((run, dir)) = &mut self.active else { return };
+    /// Takes in the background thread's news; called once a frame. Returns
+    /// the runs that finished now (to keep in their session).
+    pub fn poll(&mut self) -> Vec<FinishedRun> {
+        let Some((run, dir)) = &mut self.active else { return Vec::new() };
         run.poll();
         let sweep = (run.status().steps > 1).then(|| run.name().to_string());
+        let mut finished = Vec::new();
         for result in run.take_results() {
-            self.runs.push(FinishedRun { result, sweep: sweep.clone(), session_dir: dir.clone() });
+            let r = FinishedRun { result, sweep: sweep.clone(), session_dir: dir.clone() };
+            self.runs.push(r.clone());
+            finished.push(r);
         }
-        let Some(end) = run.status().end.clone() else { return };
+        let Some(end) = run.status().end.clone() else { return finished };
         let name = run.name().to_string();
         let kept = self.runs.iter().filter(|r| sweep.is_some() && r.sweep == sweep).count();
         let kept = if kept > 0 { format!(" ({kept} finished steps are kept below)") } else { String::new() };
@@ -151,14 +332,20 @@ impl TrainingJobs {
             RunEnd::Failed(why) => format!("{name} failed: {why}; the session's models are unchanged{kept}"),
         });
         self.active = None;
+        finished
     }
 
-    /// Blocks until the run under way ends (tests; the app polls).
-    pub fn wait(&mut self) {
+    /// Blocks until the run under way ends (tests; the app polls); returns
+    /// the runs that finished, as [`Self::poll`].
+    pub fn wait(&mut self) -> Vec<FinishedRun> {
+        let mut finished = Vec::new();
         if let Some((run, _)) = &mut self.active {
             run.wait();
+            // Steps may have come in while waiting: take them all.
+            finished = self.poll();
         }
-        self.poll();
+        finished.extend(self.poll());
+        finished
     }
 }
 
@@ -212,6 +399,26 @@ pub fn start_progressive(doc: &Document, jobs: &mut TrainingJobs) {
     jobs.start_adaptation(Arc::new(l.session.clone()), &l.dir, request);
 }
 
+/// Keeps runs that just finished in the open session they were trained on,
+/// as one undoable change each (runs of another session stay listed only).
+pub fn keep_finished(doc: &mut Document, view: &mut View, jobs: &mut TrainingJobs, finished: Vec<FinishedRun>) {
+    for run in finished {
+        let Some(l) = doc.loaded() else { return };
+        if run.session_dir != l.dir {
+            continue;
+        }
+        let mut session = l.session.clone();
+        let name = run.name().to_string();
+        match keep(&mut session, &run.result, run.sweep.as_deref()) {
+            Ok(()) => {
+                let patches = history::diff(&l.session, &session);
+                edit::commit(doc, view, Change { what: format!("keep {name}"), patches });
+            }
+            Err(e) => jobs.set_message(format!("{name} could not be kept in the session: {e:#}")),
+        }
+    }
+}
+
 /// Adopts finished run `index`: the one place a run changes the session
 /// (see [`training_run::adopt`]), as one undoable change of the model sets
 /// and every hypothesis it replaced; the session is re-scored so the
@@ -226,7 +433,9 @@ fn adopt(doc: &mut Document, view: &mut View, jobs: &mut TrainingJobs, index: us
         return;
     }
     let mut session = l.session.clone();
-    match training_run::adopt(&mut session, &run.result) {
+    let adopted = kept_record(&run.result, run.sweep.as_deref())
+        .and_then(|record| training_run::adopt(&mut session, &run.result, record));
+    match adopted {
         Ok(()) => {
             let patches = history::diff(&l.session, &session);
             edit::commit(doc, view, Change { what: format!("adopt the models of {name}"), patches });

@@ -18,7 +18,7 @@ use std::time::Instant;
 
 use thiserror::Error;
 
-use crate::data::{Hypothesis, RecognitionResult, Session};
+use crate::data::{Hypothesis, ModelSetRecord, RecognitionResult, Session};
 use crate::experiment::report;
 use crate::model::score::{Counts, Evaluation};
 use crate::model::train::{Control, Progress};
@@ -589,12 +589,13 @@ fn run_adaptation(
     Ok(false)
 }
 
-/// Puts a run's models and its test-split hypotheses into the session (in
-/// memory; saving is the app's business): the model set replaces one of the
-/// same name, and each test demonstration's hypothesis and stored result
-/// become this run's. The one place a run changes a session.
-pub fn adopt(session: &mut Session, run: &RunResult) -> anyhow::Result<()> {
-    let record = run.models.to_record()?;
+/// Puts a run's models (`record`, its model set as kept, see
+/// [`super::training_jobs::kept_record`]) and its test-split hypotheses into
+/// the session (in memory; saving is the app's business): the model set
+/// replaces one of the same name, and each test demonstration's hypothesis
+/// and stored result become this run's. The one place a run changes the
+/// demonstrations' hypotheses.
+pub fn adopt(session: &mut Session, run: &RunResult, record: ModelSetRecord) -> anyhow::Result<()> {
     let name = run.models.name.clone();
     session.model_sets.retain(|m| m.name != name);
     session.model_sets.push(record);
@@ -756,7 +757,7 @@ mod tests {
         run.wait();
         let r = run.take_results().pop().expect("one result");
         let mut session = (*s).clone();
-        adopt(&mut session, &r).expect("adopts");
+        adopt(&mut session, &r, r.models.to_record().expect("record")).expect("adopts");
         assert!(session.model_sets.iter().any(|m| m.name == "t"));
         assert_eq!(session.model_sets.len(), s.model_sets.len() + 1);
         for (id, h) in r.test_ids.iter().zip(&r.hypotheses) {
@@ -764,7 +765,7 @@ mod tests {
             assert_eq!(d.hypothesis.as_ref().map(|x| (x.model_set.as_str(), &x.segments)), Some(("t", h)));
         }
         // Adopting again replaces rather than duplicates.
-        adopt(&mut session, &r).expect("adopts again");
+        adopt(&mut session, &r, r.models.to_record().expect("record")).expect("adopts again");
         assert_eq!(session.model_sets.iter().filter(|m| m.name == "t").count(), 1);
         assert_eq!(session.results.iter().filter(|x| x.model_set == "t").count(), r.test_ids.len());
     }

@@ -37,6 +37,8 @@ pub struct View {
     pub(super) help_shown: bool,
     pub(super) training_shown: bool,
     pub(super) status: Option<Status>,
+    /// The training run whose hypotheses the timeline shows as a tier.
+    pub(super) shown_run: Option<String>,
 }
 
 impl Default for View {
@@ -52,11 +54,17 @@ impl Default for View {
             help_shown: false,
             training_shown: false,
             status: None,
+            shown_run: None,
         }
     }
 }
 
 impl View {
+    /// The training run shown as a tier in the timeline, if any.
+    pub fn shown_run(&self) -> Option<&str> {
+        self.shown_run.as_deref()
+    }
+
     /// The index of the demonstration shown.
     pub fn selected(&self) -> usize {
         self.selected
@@ -179,6 +187,7 @@ impl View {
                 }
             }
             ViewCommand::ToggleHelp => self.help_shown = !self.help_shown,
+            ViewCommand::ShowRun(name) => self.shown_run = name,
         }
     }
 

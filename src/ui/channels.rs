@@ -632,7 +632,7 @@ mod tests {
         };
         let mut commands = Vec::new();
         // No renderer takes the font texture in this test.
-        ctx.run_ui(input, |ui| panel.ui(ui, loaded, demo, &axis, view, 10, &mut commands)).textures_delta.clear();
+        ctx.run_ui(input, |ui| panel.ui(ui, loaded, demo, &axis, view, 10, 2, &mut commands)).textures_delta.clear();
         commands
     }
 

@@ -14,7 +14,7 @@ use super::palette::{kind_color, role_color};
 use super::playback::controls_ui;
 use crate::app::errors::{marks_of, ErrorMark};
 use crate::app::time::{format_time, TimeAxis, TimeView};
-use crate::app::{AppState, Command, EditCommand, TimeCommand};
+use crate::app::{AppState, Command, EditCommand, TimeCommand, ViewCommand};
 use crate::data::Demonstration;
 use crate::model::label_edit::{boundary_range, segment_at, Edge, LabelEdit};
 use crate::model::labels::ClassInventory;
@@ -242,10 +242,17 @@ pub fn timeline_panel(ui: &mut egui::Ui, state: &AppState, demo: &Demonstration,
             ui.monospace("hypothesis: none stored");
         }
     }
-    let tiers = vec![
+    let mut tiers = vec![
         Tier { name: "hypothesis", segments: demo.hypothesis.as_ref().map(|h| h.segments.as_slice()) },
         Tier { name: "reference", segments: demo.reference.as_deref() },
     ];
+    // A training run shown from the training window, below the reference:
+    // its hypothesis of this demonstration ("(none)" when it did not
+    // recognise it, e.g. a training demonstration).
+    if let Some(run) = view.shown_run() {
+        let result = loaded.session.results.iter().find(|r| r.model_set == run && r.demo == demo.id);
+        tiers.push(Tier { name: run, segments: result.map(|r| r.segments.as_slice()) });
+    }
     let input = TimelineInput {
         axis: view.axis(),
         inventory: &loaded.session.inventory,
@@ -258,6 +265,14 @@ pub fn timeline_panel(ui: &mut egui::Ui, state: &AppState, demo: &Demonstration,
         view: view.time_view(),
     };
     timeline_ui(ui, &input, commands);
+    if let Some(run) = view.shown_run() {
+        ui.horizontal(|ui| {
+            ui.weak(format!("Bottom tier: the hypotheses of training run {run}"));
+            if ui.small_button("Hide the run tier").clicked() {
+                commands.push(ViewCommand::ShowRun(None).into());
+            }
+        });
+    }
     controls_ui(ui, view.playback(), view.axis(), commands);
     ui.add_space(4.0);
 }

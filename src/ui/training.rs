@@ -831,9 +831,11 @@ fn run_buttons(
     for (k, r) in runs.iter().enumerate() {
         let n = &r.models.name;
         ui.horizontal(|ui| {
-            if ui.selectable_label(n == shown, format!("Show {n}")).clicked() {
+            let show = ui.selectable_label(n == shown, format!("Show {n}"));
+            if show.on_hover_text(SHOW_HELP).clicked() {
                 panel.shown = Some(n.clone());
                 panel.cell = None;
+                commands.push(ViewCommand::ShowRun(Some(n.clone())).into());
             }
             if ui.button(format!("Adopt {n}")).on_hover_text(ADOPT_HELP).clicked() {
                 commands.push(TrainingCommand::Adopt(k).into());
@@ -842,6 +844,9 @@ fn run_buttons(
     }
     ui.end_row();
 }
+
+const SHOW_HELP: &str =
+    "Show this run's confusion matrix here and its hypotheses as a tier below the reference in the timeline";
 
 const ADOPT_HELP: &str = "Use this run's models: store the model set and its test-split hypotheses in the session (in memory) and re-score the browser's error counts";
 
