@@ -278,3 +278,68 @@ fn loop_playback_stays_inside_the_selection() {
         assert!((1.0..=1.2).contains(&t), "time {t} left the loop");
     }
 }
+
+#[test]
+fn error_counts_agree_across_browser_errors_window_and_n() {
+    // Two model sets' hypotheses side by side, as after adopting a run on
+    // the test split: the training split keeps the older set's.
+    let dir = copy_sample("counts");
+    let mut s = Session::load(dir.path()).expect("the copy loads");
+    let train = s.split.train.clone();
+    for d in &mut s.demonstrations {
+        if let (true, Some(h)) = (train.contains(&d.id), &mut d.hypothesis) {
+            h.model_set = "older".into();
+        }
+    }
+    s.save(dir.path()).expect("saves");
+    let mut h = harness_on(dir.path());
+    let (tallies, all, marks, rows) = {
+        let l = h.state().session().expect("open");
+        let tallies = grasplab::app::errors::tallies(l);
+        let all = grasplab::app::errors::all_errors(l).len();
+        let n = l.session.demonstrations.len();
+        let marks: usize = (0..n).map(|k| grasplab::app::errors::marks_of(l, k).len()).sum();
+        let rows: usize = l.counts.iter().flatten().map(|c| c.s + c.d + c.i).sum();
+        (tallies, all, marks, rows)
+    };
+    assert_eq!(tallies.len(), 2, "one count per model set, never summed: {tallies:?}");
+    assert!(tallies.iter().any(|t| t.model_set == "older" && t.train == t.demos));
+    let counted: usize = tallies.iter().map(|t| t.errors()).sum();
+    assert!(counted > 0);
+    // The browser's rows, its per-set lines, the list and the timeline marks: one set.
+    assert_eq!((rows, all, marks), (counted, counted, counted));
+    for t in &tallies {
+        h.get_by_label(&t.describe());
+    }
+    // The Errors window shows the same lines (so each is there twice now).
+    h.key_press(Key::E);
+    h.run();
+    for t in &tallies {
+        assert_eq!(h.get_all_by_label(&t.describe()).count(), 2, "{}", t.describe());
+    }
+    h.get_by_label_contains(&format!("{counted} errors listed"));
+    // N from the first frame of the first demonstration visits every marked error once.
+    h.state_mut().apply(grasplab::app::ViewCommand::SelectDemo(0));
+    h.state_mut().apply(TimeCommand::Seek(0.0));
+    h.run();
+    let mut visited = Vec::new();
+    for _ in 0..counted + 5 {
+        let before = h.state().inspector().current;
+        h.key_press(Key::N);
+        h.run();
+        let now = h.state().inspector().current;
+        if now == before {
+            break;
+        }
+        visited.push(now);
+    }
+    // Errors starting at the same frame of a demonstration are one stop.
+    let stops = {
+        let l = h.state().session().expect("open");
+        let mut keys: Vec<(usize, usize)> =
+            grasplab::app::errors::all_errors(l).iter().map(|e| (e.demo, e.start_frame())).collect();
+        keys.dedup();
+        keys.len()
+    };
+    assert_eq!(visited.len(), stops, "N stops at every marked error: {visited:?}");
+}

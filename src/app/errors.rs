@@ -1,11 +1,21 @@
 //! The recognition errors the app shows (issue 4 item 9): every insertion,
-//! deletion and substitution of the inspected demonstrations in one list
-//! ([`all_errors`]), the markers of one demonstration for the timeline
-//! ([`marks_of`]), the confusion-matrix cell an error is counted in
-//! ([`ConfusionCell`]) and what the inspector shows ([`InspectorState`]).
+//! deletion and substitution of the demonstrations' stored hypotheses in one
+//! list ([`all_errors`]), the markers of one demonstration for the timeline
+//! ([`marks_of`]), the counts per model set ([`tallies`]), the
+//! confusion-matrix cell an error is counted in ([`ConfusionCell`]) and what
+//! the inspector shows ([`InspectorState`]).
+//!
+//! One set of errors everywhere (issue 12 item 3): those of every
+//! demonstration's stored hypothesis, train and test alike, which is what
+//! the timeline marks. The browser's counts, the Errors window's list and
+//! counts and N / Shift+N all read it; counts are never summed across model
+//! sets (after adopting a run on the test split, the training split still
+//! shows the older set's hypotheses): each [`ErrorTally`] names its set.
 
-use super::loaded::LoadedSession;
-use crate::model::score::{ErrorKind, ErrorRecord};
+use std::collections::BTreeMap;
+
+use super::loaded::{LoadedSession, SplitTag};
+use crate::model::score::{Counts, ErrorKind, ErrorRecord};
 
 /// One cell of the confusion matrix: a reference and a hypothesis label,
 /// `None` standing for "no label" (the deletion column has no hypothesis,
@@ -80,13 +90,78 @@ impl Located<'_> {
     }
 }
 
-/// Every error of the inspected demonstrations, in session order, then time order.
+/// The errors of one model set's stored hypotheses, as the browser and the
+/// Errors window show them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ErrorTally {
+    /// The model set.
+    pub model_set: String,
+    /// Demonstrations whose stored hypothesis is this set's.
+    pub demos: usize,
+    /// Of which in the training split.
+    pub train: usize,
+    /// Of which in the test split.
+    pub test: usize,
+    /// The counts summed over them (grasps only, as the thesis scored).
+    pub counts: Counts,
+}
+
+impl ErrorTally {
+    /// Substitutions, deletions and insertions.
+    pub fn errors(&self) -> usize {
+        self.counts.s + self.counts.d + self.counts.i
+    }
+
+    /// The tally in words, with its model set ("models: 5 grasp errors in 48
+    /// (Acc 89.6%), 16 demonstrations: 8 train, 8 test").
+    pub fn describe(&self) -> String {
+        let c = &self.counts;
+        let other = self.demos - self.train - self.test;
+        let mut split = format!("{} train, {} test", self.train, self.test);
+        if other > 0 {
+            split.push_str(&format!(", {other} in neither"));
+        }
+        format!(
+            "{}: {} grasp error{} in {} (Acc {:.1}%), {} demonstration{}: {split}",
+            self.model_set,
+            self.errors(),
+            if self.errors() == 1 { "" } else { "s" },
+            c.n,
+            c.acc(),
+            self.demos,
+            if self.demos == 1 { "" } else { "s" },
+        )
+    }
+}
+
+/// The counts per model set over every demonstration with a stored
+/// hypothesis, the sets in the order the session first shows them.
+pub fn tallies(loaded: &LoadedSession) -> Vec<ErrorTally> {
+    let mut order: Vec<String> = Vec::new();
+    let mut by_set: BTreeMap<String, ErrorTally> = BTreeMap::new();
+    for (k, d) in loaded.session.demonstrations.iter().enumerate() {
+        let (Some(h), Some(c)) = (&d.hypothesis, loaded.counts.get(k).copied().flatten()) else { continue };
+        let t = by_set.entry(h.model_set.clone()).or_insert_with(|| {
+            order.push(h.model_set.clone());
+            ErrorTally { model_set: h.model_set.clone(), demos: 0, train: 0, test: 0, counts: Counts::default() }
+        });
+        t.demos += 1;
+        match loaded.split_tag(&d.id) {
+            SplitTag::Train => t.train += 1,
+            SplitTag::Test => t.test += 1,
+            SplitTag::None => {}
+        }
+        let sum = &mut t.counts;
+        (sum.h, sum.s, sum.d, sum.i, sum.n) = (sum.h + c.h, sum.s + c.s, sum.d + c.d, sum.i + c.i, sum.n + c.n);
+    }
+    order.into_iter().filter_map(|name| by_set.remove(&name)).collect()
+}
+
+/// Every error of the demonstrations' stored hypotheses (every one the
+/// timeline marks), in session order, then time order.
 pub fn all_errors(loaded: &LoadedSession) -> Vec<Located<'_>> {
     let mut out = Vec::new();
     for (k, d) in loaded.session.demonstrations.iter().enumerate() {
-        if !loaded.inspected(&d.id) {
-            continue;
-        }
         if let Some(errs) = loaded.errors.get(&d.id) {
             let mut here: Vec<Located<'_>> = errs.iter().map(|record| Located { demo: k, record }).collect();
             here.sort_by_key(|e| e.start_frame());
@@ -163,7 +238,10 @@ mod tests {
         let loaded = LoadedSession::open(&dir).expect("the sample opens");
         let all = all_errors(&loaded);
         assert!(!all.is_empty(), "the sample's hypotheses make errors");
-        assert!(all.iter().all(|e| loaded.inspected(&loaded.session.demonstrations[e.demo].id)));
+        // One set: the list is every timeline's marks, and the tallies count it.
+        let marks: usize = (0..loaded.session.demonstrations.len()).map(|k| marks_of(&loaded, k).len()).sum();
+        assert_eq!(all.len(), marks);
+        assert_eq!(tallies(&loaded).iter().map(ErrorTally::errors).sum::<usize>(), all.len());
         let marks = marks_of(&loaded, all[0].demo);
         assert!(!marks.is_empty() && marks.windows(2).all(|w| w[0].span.0 <= w[1].span.0));
         assert!(marks_of(&loaded, usize::MAX).is_empty());

@@ -43,8 +43,10 @@ pub struct LoadedSession {
     pub counts: Vec<Option<Counts>>,
     /// The located errors per demonstration id.
     pub errors: BTreeMap<String, Vec<ErrorRecord>>,
-    /// The confusion matrix of the inspected demonstrations (see [`Self::inspected`]).
-    pub confusion: Confusion,
+    /// Per model set, the confusion matrix of the demonstrations whose stored
+    /// hypothesis is that set's (the same set of errors the browser counts,
+    /// the Errors window lists and N visits: see [`super::errors`]).
+    pub confusion: BTreeMap<String, Confusion>,
     calibrations: BTreeMap<String, Calibration>,
 }
 
@@ -71,7 +73,7 @@ impl LoadedSession {
             errors.entry(e.utterance.clone()).or_default().push(e);
         }
         let calibrations = session.users.iter().map(|u| (u.id.clone(), session.calibration_for(&u.id))).collect();
-        let confusion = inspected_confusion(&session);
+        let confusion = confusions(&session);
         Self { dir, session, counts, errors, confusion, calibrations }
     }
 
@@ -92,13 +94,7 @@ impl LoadedSession {
                 None => self.counts[k] = None,
             }
         }
-        self.confusion = inspected_confusion(&self.session);
-    }
-
-    /// Whether the error inspector lists a demonstration's errors: those of the
-    /// test split, or of every demonstration when the session has no test split.
-    pub fn inspected(&self, id: &str) -> bool {
-        inspected(&self.session, id)
+        self.confusion = confusions(&self.session);
     }
 
     /// Recomputes everything derived from the session (after demonstrations
@@ -181,17 +177,19 @@ impl LoadedSession {
     }
 }
 
-fn inspected(session: &Session, id: &str) -> bool {
-    session.split.test.is_empty() || session.split.test.iter().any(|t| t == id)
-}
-
-/// The confusion matrix of the inspected demonstrations' stored hypotheses.
-fn inspected_confusion(session: &Session) -> Confusion {
-    let (demos, hyps): (Vec<&Demonstration>, Vec<Vec<crate::model::Segment>>) = session
-        .demonstrations
-        .iter()
-        .filter(|d| inspected(session, &d.id))
-        .filter_map(|d| d.hypothesis.as_ref().map(|h| (d, h.segments.clone())))
-        .unzip();
-    pipeline::score(session, &demos, &hyps).confusion
+/// Per model set, the confusion matrix of the demonstrations whose stored
+/// hypothesis is that set's.
+fn confusions(session: &Session) -> BTreeMap<String, Confusion> {
+    let mut by_set: BTreeMap<&str, (Vec<&Demonstration>, Vec<Vec<crate::model::Segment>>)> = BTreeMap::new();
+    for d in &session.demonstrations {
+        if let Some(h) = &d.hypothesis {
+            let entry = by_set.entry(h.model_set.as_str()).or_default();
+            entry.0.push(d);
+            entry.1.push(h.segments.clone());
+        }
+    }
+    by_set
+        .into_iter()
+        .map(|(name, (demos, hyps))| (name.to_string(), pipeline::score(session, &demos, &hyps).confusion))
+        .collect()
 }

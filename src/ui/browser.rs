@@ -1,6 +1,7 @@
 //! The session browser: users and their demonstrations, each with its
 //! train/test tag and how many recognition errors its hypothesis makes.
 
+use crate::app::errors::tallies;
 use crate::app::loaded::SplitTag;
 use crate::app::{Command, LoadedSession, ViewCommand};
 
@@ -89,10 +90,10 @@ pub fn browser_ui(
     let s = &loaded.session;
     ui.heading(&s.name);
     ui.label(format!("{} demonstrations, {} users", s.demonstrations.len(), s.users.len()));
-    let total = loaded.counts.iter().flatten().fold((0usize, 0usize), |(e, n), c| (e + c.s + c.d + c.i, n + c.n));
-    if total.1 > 0 {
-        let acc = 100.0 * (1.0 - total.0 as f64 / total.1 as f64);
-        ui.label(format!("hypotheses: {} grasp errors in {} (Acc {acc:.1}%)", total.0, total.1));
+    // The stored hypotheses' errors per model set (never summed across
+    // sets): the same set the Errors window lists and N visits.
+    for t in tallies(loaded) {
+        ui.label(t.describe());
     }
     ui.separator();
     filter_ui(ui, state);

@@ -1,12 +1,13 @@
 //! The error inspector (issue 4 item 9): every insertion, deletion and
-//! substitution of the test split in one table ([`crate::app::errors`]); a
+//! substitution of the stored hypotheses in one table, counted per model set
+//! as the browser counts them ([`crate::app::errors`]); a
 //! click jumps to it with its span highlighted in both tiers; a click on a
 //! confusion-matrix cell filters the table to that pair of labels.
 
 use super::confusion::confusion_heatmap;
 use super::palette::kind_color;
 use super::windows::{AppWindow, WindowContext};
-use crate::app::errors::{all_errors, InspectorState, Located};
+use crate::app::errors::{all_errors, tallies, InspectorState, Located};
 use crate::app::{Command, InspectCommand, LoadedSession};
 use crate::model::score::ErrorKind;
 
@@ -45,8 +46,10 @@ fn inspector_window(ctx: &egui::Context, loaded: &LoadedSession, state: &Inspect
                 ErrorKind::Insertion => i += 1,
             }
         }
-        let scope = if loaded.session.split.test.is_empty() { "all demonstrations" } else { "the test split" };
-        ui.label(format!("{} errors in {scope}: {s} substitutions, {d} deletions, {i} insertions", errors.len()));
+        for t in tallies(loaded) {
+            ui.label(t.describe());
+        }
+        ui.label(format!("{} errors listed: {s} substitutions, {d} deletions, {i} insertions", errors.len()));
         ui.horizontal(|ui| match &state.filter {
             Some(cell) => {
                 ui.label(format!("Showing {} only", cell.describe()));
@@ -59,11 +62,15 @@ fn inspector_window(ctx: &egui::Context, loaded: &LoadedSession, state: &Inspect
             }
         });
         ui.separator();
-        egui::CollapsingHeader::new("Confusion matrix").default_open(true).show(ui, |ui| {
-            if let Some(cell) = confusion_heatmap(ui, &loaded.confusion, state.filter.as_ref()) {
-                commands.push(InspectCommand::Filter(Some(cell)).into());
-            }
-        });
+        for (name, confusion) in &loaded.confusion {
+            egui::CollapsingHeader::new(format!("Confusion matrix ({name})")).default_open(true).show(ui, |ui| {
+                ui.push_id(name, |ui| {
+                    if let Some(cell) = confusion_heatmap(ui, confusion, state.filter.as_ref()) {
+                        commands.push(InspectCommand::Filter(Some(cell)).into());
+                    }
+                });
+            });
+        }
         ui.separator();
         let shown: Vec<(usize, &Located<'_>)> =
             errors.iter().enumerate().filter(|(_, e)| state.filter.as_ref().is_none_or(|f| e.cell() == *f)).collect();
