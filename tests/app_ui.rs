@@ -164,3 +164,77 @@ fn in_a_small_window_the_plots_go_before_the_timeline() {
     let small = harness_sized(500.0, 350.0);
     assert_eq!(small.state().channels().plots_drawn(), 0);
 }
+
+#[test]
+fn the_timeline_reads_well_header_tooltips_legend_go_to_and_tier_toggles() {
+    let copy = app_common::copy_sample("readability");
+    let mut h = harness_on(copy.path());
+    let header = |h: &Harness<'static, GraspApp>| {
+        let l = h.state().session().expect("open");
+        let d = &l.session.demonstrations[h.state().selected()];
+        let labels: Vec<String> =
+            d.reference.as_ref().expect("the sample has reference labels").iter().map(|s| s.label.clone()).collect();
+        format!("{} ({}): reference  {}", d.id, d.user, labels.join(" "))
+    };
+    // The header shows the reference tier, and follows a relabel.
+    h.get_by_label(&header(&h));
+    h.state_mut().apply(grasplab::app::EditCommand::RelabelAtCursor("Tip".into()));
+    h.run();
+    assert!(header(&h).contains("reference  Tip"), "{}", header(&h));
+    h.get_by_label(&header(&h));
+
+    // The legend names the colours; a checkbox per tier.
+    for text in ["silence", "grasp", "release", "garbage", "insertion", "deletion", "substitution"] {
+        h.get_by_label(text);
+    }
+    // A segment's tooltip: its tier, label, start, end, duration and score.
+    let t = h.get_by_label("Timeline").rect();
+    let axis_x = |h: &Harness<'static, GraspApp>, sec: f64| {
+        let v = h.state().view();
+        let left = t.left() + grasplab::ui::timeline::MARGIN;
+        left + ((sec - v.start) / v.span) as f32 * (t.right() - left)
+    };
+    let (seg_label, t0): (String, f64) = {
+        let l = h.state().session().expect("open");
+        let d = &l.session.demonstrations[h.state().selected()];
+        let s = &d.reference.as_ref().expect("reference")[1];
+        (s.label.clone(), d.timestamps[s.start] - d.timestamps[0])
+    };
+    // The reference tier is the second, 22 + 14 points below the top.
+    let x = axis_x(&h, t0 + 0.05);
+    h.hover_at(egui::pos2(x, t.top() + 36.0 + 11.0));
+    h.run();
+    h.run();
+    h.get_by_label_contains(&format!("reference: {seg_label}\n{t0:.2} s to "));
+    h.get_by_label_contains(" s), frames ");
+    // Over the names' column: the tier's whole name and what it is for.
+    h.hover_at(egui::pos2(t.left() + 10.0, t.top() + 36.0 + 11.0));
+    h.run();
+    h.run();
+    h.get_by_label_contains("reference (the tier you edit");
+
+    // Hiding the hypothesis tier: one tier less, and back.
+    let tall = h.get_by_label("Timeline").rect().height();
+    h.get_by_role_and_label(egui::accesskit::Role::CheckBox, "hypothesis").click();
+    h.run();
+    assert!(h.state().state().view.tier_hidden("hypothesis"));
+    assert!(h.get_by_label("Timeline").rect().height() < tall - 20.0);
+    h.get_by_role_and_label(egui::accesskit::Role::CheckBox, "hypothesis").click();
+    h.run();
+    assert_eq!(h.get_by_label("Timeline").rect().height(), tall);
+
+    // Go to a time: typed seconds (or m:ss) and Enter move the playhead.
+    h.get_by_label(grasplab::ui::playback::GO_TO_TIME).click();
+    h.run();
+    h.get_by_label(grasplab::ui::playback::GO_TO_TIME).type_text("2.5");
+    h.run();
+    h.key_press(Key::Enter);
+    h.run();
+    assert!((h.state().playback().time - 2.5).abs() < 0.02, "{}", h.state().playback().time);
+
+    // Messages go to the status bar at the bottom, not the menu bar.
+    h.state_mut().apply(grasplab::app::FileCommand::Save);
+    h.run();
+    let status = h.get_by_label_contains("Saved to").rect();
+    assert!(status.top() > t.bottom(), "the status is below the timeline: {status:?}");
+}

@@ -56,6 +56,8 @@ pub enum ViewCommand {
     /// Show a kept training run's hypotheses as a tier below the reference
     /// (by the run's name), or no run tier.
     ShowRun(Option<String>),
+    /// Hide a timeline tier (by its name), or show it again.
+    ToggleTier(String),
 }
 
 /// Label correction and the other changes of the session's data: each

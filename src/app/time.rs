@@ -161,6 +161,20 @@ impl TimeView {
     }
 }
 
+/// A typed time in seconds: "12.5", "12.5 s", or minutes and seconds
+/// "1:02.5"; `None` when it is not one.
+pub fn parse_time(text: &str) -> Option<f64> {
+    let text = text.trim().trim_end_matches('s').trim();
+    let t = match text.split_once(':') {
+        Some((m, s)) => {
+            let (m, s) = (m.trim().parse::<u64>().ok()?, s.trim().parse::<f64>().ok()?);
+            (0.0..60.0).contains(&s).then_some(m as f64 * 60.0 + s)?
+        }
+        None => text.parse::<f64>().ok()?,
+    };
+    (t.is_finite() && t >= 0.0).then_some(t)
+}
+
 /// A ruler label: seconds with as many decimals as the step needs, minutes past a minute.
 pub fn format_time(t: f64, step: f64) -> String {
     let decimals = if step >= 1.0 {
@@ -231,5 +245,16 @@ mod tests {
         assert_eq!(hour.tick_step(1000.0, 70.0), 300.0);
         assert_eq!(format_time(2.5, 0.5), "2.5 s");
         assert_eq!(format_time(125.0, 5.0), "2:05");
+    }
+
+    #[test]
+    fn typed_times_parse_as_seconds_or_minutes_and_seconds() {
+        assert_eq!(parse_time("12.5"), Some(12.5));
+        assert_eq!(parse_time(" 3 s "), Some(3.0));
+        assert_eq!(parse_time("1:02.5"), Some(62.5));
+        assert_eq!(parse_time("0:59"), Some(59.0));
+        for bad in ["", "x", "-1", "1:75", "1:-2", "inf", "NaN"] {
+            assert_eq!(parse_time(bad), None, "{bad}");
+        }
     }
 }

@@ -39,6 +39,8 @@ pub struct View {
     pub(super) status: Option<Status>,
     /// The training run whose hypotheses the timeline shows as a tier.
     pub(super) shown_run: Option<String>,
+    /// The timeline tiers hidden (by name).
+    pub(super) hidden_tiers: Vec<String>,
 }
 
 impl Default for View {
@@ -55,11 +57,17 @@ impl Default for View {
             training_shown: false,
             status: None,
             shown_run: None,
+            hidden_tiers: Vec::new(),
         }
     }
 }
 
 impl View {
+    /// Whether the timeline tier of this name is hidden.
+    pub fn tier_hidden(&self, name: &str) -> bool {
+        self.hidden_tiers.iter().any(|t| t == name)
+    }
+
     /// The training run shown as a tier in the timeline, if any.
     pub fn shown_run(&self) -> Option<&str> {
         self.shown_run.as_deref()
@@ -188,6 +196,12 @@ impl View {
             }
             ViewCommand::ToggleHelp => self.help_shown = !self.help_shown,
             ViewCommand::ShowRun(name) => self.shown_run = name,
+            ViewCommand::ToggleTier(name) => match self.hidden_tiers.iter().position(|t| *t == name) {
+                Some(k) => {
+                    self.hidden_tiers.remove(k);
+                }
+                None => self.hidden_tiers.push(name),
+            },
         }
     }
 

@@ -279,6 +279,7 @@ impl GraspApp {
         }
 
         egui::Panel::top("top_bar").show(ui, |ui| top_bar::top_bar_ui(ui, &self.state, &self.menu, &mut commands));
+        egui::Panel::bottom("status_bar").show(ui, |ui| top_bar::status_bar_ui(ui, &self.state));
         self.panels_ui(ui, &mut commands);
         let cx = WindowContext { state: &self.state, shortcuts: self.shortcuts.entries() };
         for window in self.windows.list() {

@@ -3,7 +3,10 @@
 //! [`crate::app::playback::Playback`].
 
 use crate::app::playback::{Playback, SPEED_RANGE};
-use crate::app::time::TimeAxis;
+use crate::app::time::{parse_time, TimeAxis};
+
+/// The go-to-time field's label (its accessible name).
+pub const GO_TO_TIME: &str = "Go to";
 use crate::app::{Command, TimeCommand};
 
 /// The control bar.
@@ -40,15 +43,40 @@ pub fn controls_ui(ui: &mut egui::Ui, playback: &Playback, axis: &TimeAxis, comm
         }
         ui.separator();
         let frame = playback.frame(axis);
+        // Padded to the widest value, so the readout does not reflow while playing.
+        let last = axis.len().saturating_sub(1);
+        let (fw, tw) = (last.to_string().len(), format!("{:.2}", axis.duration()).len());
         ui.monospace(format!(
-            "frame {frame} / {}   {:.2} s / {:.2} s",
-            axis.len().saturating_sub(1),
+            "frame {frame:>fw$} / {last}   {:>tw$.2} s / {:.2} s",
             axis.frame_start(frame),
             axis.duration()
         ));
+        go_to_time(ui, axis, commands);
         ui.separator();
         if ui.button("Zoom to fit").on_hover_text("Show the whole recording (F)").clicked() {
             commands.push(TimeCommand::ZoomToFit.into());
         }
     });
+}
+
+/// The go-to-time field: a time in seconds (or m:ss) and Enter moves the
+/// playhead there; a time it cannot read turns the field red.
+fn go_to_time(ui: &mut egui::Ui, axis: &TimeAxis, commands: &mut Vec<Command>) {
+    let id = ui.make_persistent_id("go_to_time");
+    let mut text: String = ui.data(|d| d.get_temp(id)).unwrap_or_default();
+    let bad = !text.trim().is_empty() && parse_time(&text).is_none();
+    let label = ui.label(GO_TO_TIME);
+    let mut edit = egui::TextEdit::singleline(&mut text).desired_width(64.0).hint_text("s or m:ss");
+    if bad {
+        edit = edit.text_color(ui.visuals().error_fg_color);
+    }
+    let response =
+        ui.add(edit).labelled_by(label.id).on_hover_text("Move the playhead to a time: seconds or m:ss, then Enter");
+    if response.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter)) {
+        if let Some(t) = parse_time(&text) {
+            commands.push(TimeCommand::Seek(t.min(axis.duration())).into());
+            text.clear();
+        }
+    }
+    ui.data_mut(|d| d.insert_temp(id, text));
 }

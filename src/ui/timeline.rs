@@ -17,7 +17,7 @@ use crate::app::time::{format_time, TimeAxis, TimeView};
 use crate::app::{AppState, Command, EditCommand, TimeCommand, ViewCommand};
 use crate::data::Demonstration;
 use crate::model::label_edit::{boundary_range, segment_at, Edge, LabelEdit};
-use crate::model::labels::ClassInventory;
+use crate::model::labels::{ClassInventory, ClassRole};
 use crate::model::score::ErrorKind;
 use crate::model::Segment;
 
@@ -229,7 +229,17 @@ pub fn timeline_panel(ui: &mut egui::Ui, state: &AppState, demo: &Demonstration,
     ui.add_space(4.0);
     // One line each, cut at the panel's edge: an hour's transcription
     // wrapped would be hundreds of lines and tens of thousands of glyphs.
-    let reference = format!("{} ({}): reference  {}", demo.id, demo.user, demo.transcription.join(" "));
+    // The reference tier's labels as they are now (after a relabel too); the
+    // transcription only when the demonstration has no reference labels.
+    let reference = match &demo.reference {
+        Some(r) => {
+            let labels: Vec<&str> = r.iter().map(|s| s.label.as_str()).collect();
+            format!("{} ({}): reference  {}", demo.id, demo.user, labels.join(" "))
+        }
+        None => {
+            format!("{} ({}): no reference labels; transcription  {}", demo.id, demo.user, demo.transcription.join(" "))
+        }
+    };
     ui.add(egui::Label::new(reference).truncate());
     // The hypothesis printed just above the bar, as in the thesis's figures.
     match &demo.hypothesis {
@@ -253,12 +263,19 @@ pub fn timeline_panel(ui: &mut egui::Ui, state: &AppState, demo: &Demonstration,
         let result = loaded.session.results.iter().find(|r| r.model_set == run && r.demo == demo.id);
         tiers.push(Tier { name: run, segments: result.map(|r| r.segments.as_slice()) });
     }
+    let names: Vec<String> = tiers.iter().map(|t| t.name.to_string()).collect();
+    legend_ui(ui, &names, view, commands);
+    tiers.retain(|t| !view.tier_hidden(t.name));
+    // The error markers go between the hypothesis and the reference: only
+    // when both are shown, one above the other.
+    let marks = tiers.len() >= 2 && tiers[0].name == "hypothesis" && tiers[1].name == "reference";
+    let edit_tier = tiers.iter().position(|t| t.name == "reference");
     let input = TimelineInput {
         axis: view.axis(),
         inventory: &loaded.session.inventory,
         tiers,
-        edit_tier: Some(1),
-        errors: marks_of(loaded, view.selected()),
+        edit_tier,
+        errors: if marks { marks_of(loaded, view.selected()) } else { Vec::new() },
         highlight: view.highlight().filter(|(d, _)| *d == demo.id).map(|(_, s)| s),
         selection: view.selection(),
         frame: view.frame(),
@@ -275,6 +292,45 @@ pub fn timeline_panel(ui: &mut egui::Ui, state: &AppState, demo: &Demonstration,
     }
     controls_ui(ui, view.playback(), view.axis(), commands);
     ui.add_space(4.0);
+}
+
+/// The tiers' colour legend (the thesis's role colours and the error
+/// markers') and a checkbox per tier to show or hide it.
+fn legend_ui(ui: &mut egui::Ui, tiers: &[String], view: &crate::app::View, commands: &mut Vec<Command>) {
+    ui.horizontal_wrapped(|ui| {
+        ui.spacing_mut().item_spacing.x = 4.0;
+        let swatch = |ui: &mut egui::Ui, color: Color32, text: &str| {
+            let (r, _) = ui.allocate_exact_size(Vec2::new(12.0, 12.0), Sense::hover());
+            ui.painter().rect(
+                r,
+                CornerRadius::same(2),
+                color,
+                Stroke::new(1.0, Color32::from_gray(120)),
+                egui::StrokeKind::Inside,
+            );
+            ui.small(text);
+        };
+        for (role, text) in [
+            (ClassRole::Silence, "silence"),
+            (ClassRole::Grasp, "grasp"),
+            (ClassRole::Release, "release"),
+            (ClassRole::Garbage, "garbage"),
+        ] {
+            swatch(ui, role_color(Some(role)), text);
+        }
+        ui.separator();
+        for kind in [ErrorKind::Insertion, ErrorKind::Deletion, ErrorKind::Substitution] {
+            swatch(ui, kind_color(kind), kind.name());
+        }
+        ui.separator();
+        ui.small("tiers:");
+        for name in tiers {
+            let mut shown = !view.tier_hidden(name);
+            if ui.checkbox(&mut shown, name.as_str()).on_hover_text(format!("Show or hide the {name} tier")).changed() {
+                commands.push(ViewCommand::ToggleTier(name.clone()).into());
+            }
+        }
+    });
 }
 
 /// Where the timeline's bars were last drawn (left and right x), for the
@@ -308,6 +364,9 @@ pub fn timeline_ui(ui: &mut egui::Ui, input: &TimelineInput<'_>, commands: &mut 
     pointer_input(ui, &response, &painter, &layout, input, commands);
     pan_and_zoom(ui, &response, &layout, commands);
     context_menu(ui, &response, &layout, input, commands);
+    if let Some(text) = response.hover_pos().and_then(|p| hover_text(&layout, input, p)) {
+        response.on_hover_text_at_pointer(text);
+    }
 }
 
 /// Each tier: its name, its segments in their roles' colours (labelled
@@ -317,9 +376,12 @@ fn draw_tiers(ui: &egui::Ui, painter: &Painter, layout: &Layout, input: &Timelin
     let font = egui::FontId::proportional(12.0);
     for (k, tier) in input.tiers.iter().enumerate() {
         let bar = layout.tier_bar(k);
-        let name = if input.edit_tier == Some(k) { format!("{} (edit)", tier.name) } else { tier.name.to_string() };
+        // The edited tier's name is strong; a long name is cut with an
+        // ellipsis to the names' column (its tooltip has it whole).
+        let color = if input.edit_tier == Some(k) { ui.visuals().strong_text_color() } else { text_color };
+        let name = fit_name(ui, tier.name, &font, MARGIN - 6.0);
         let name_at = Pos2::new(layout.rect.left() + 2.0, bar.center().y);
-        painter.text(name_at, egui::Align2::LEFT_CENTER, name, font.clone(), text_color);
+        painter.text(name_at, egui::Align2::LEFT_CENTER, name, font.clone(), color);
         painter.rect_filled(bar, CornerRadius::ZERO, ui.visuals().extreme_bg_color);
         let Some(segments) = tier.segments else {
             let at = bar.left_center() + Vec2::new(6.0, 0.0);
@@ -338,6 +400,50 @@ fn draw_tiers(ui: &egui::Ui, painter: &Painter, layout: &Layout, input: &Timelin
         let outline = Stroke::new(1.0, Color32::from_gray(90));
         painter.rect_stroke(bar, CornerRadius::ZERO, outline, egui::StrokeKind::Inside);
     }
+}
+
+/// `name` as it fits in `width` points: whole, or cut with an ellipsis.
+fn fit_name(ui: &egui::Ui, name: &str, font: &egui::FontId, width: f32) -> String {
+    let fits = |t: &str| {
+        ui.ctx().fonts_mut(|f| f.layout_no_wrap(t.to_string(), font.clone(), Color32::WHITE).size().x) <= width
+    };
+    if fits(name) {
+        return name.to_string();
+    }
+    let chars: Vec<char> = name.chars().collect();
+    (1..chars.len())
+        .rev()
+        .map(|n| format!("{}…", chars[..n].iter().collect::<String>()))
+        .find(|t| fits(t))
+        .unwrap_or_else(|| "…".to_string())
+}
+
+/// What the pointer is over, in words: a tier's name (whole), or a
+/// segment's label, start, end, duration and score.
+fn hover_text(layout: &Layout, input: &TimelineInput<'_>, pos: Pos2) -> Option<String> {
+    let k = (0..input.tiers.len()).find(|&k| layout.in_tier(pos.y, k))?;
+    let tier = &input.tiers[k];
+    let edit = if input.edit_tier == Some(k) {
+        " (the tier you edit: drag its boundaries, right-click a segment)"
+    } else {
+        ""
+    };
+    if pos.x < layout.left() {
+        return Some(format!("{}{edit}", tier.name));
+    }
+    let segments = tier.segments?;
+    let frame = input.axis.frame_at(layout.time_at(pos.x));
+    let seg = &segments[segment_at(segments, frame)?];
+    let (t0, t1) = (input.axis.frame_start(seg.start), input.axis.frame_end(seg.end));
+    let score = if seg.score == 0.0 { "not scored".to_string() } else { format!("log-likelihood {:.1}", seg.score) };
+    Some(format!(
+        "{}: {}\n{t0:.2} s to {t1:.2} s ({:.2} s), frames {} to {}\n{score}",
+        tier.name,
+        seg.label,
+        t1 - t0,
+        seg.start,
+        seg.end
+    ))
 }
 
 /// Error markers in the strip under the first tier: one box per error,

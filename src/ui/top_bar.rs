@@ -1,6 +1,7 @@
 //! The menu bar along the top: the File menu, Save, Undo and Redo (named by
 //! what they would undo), the Errors, Train and Help windows, the session's
-//! folder with its unsaved mark, and the status line.
+//! folder with its unsaved mark; and the status bar along the bottom (what
+//! the last action said, a recovery-file problem).
 
 use super::file_menu::{file_menu_ui, MenuEntry};
 use crate::app::{AppState, Command, EditCommand, FileCommand, InspectCommand, TrainingCommand, ViewCommand};
@@ -38,7 +39,7 @@ pub fn top_bar_ui(ui: &mut egui::Ui, state: &AppState, entries: &[MenuEntry], co
     });
 }
 
-/// The session's folder (marked when unsaved), a recovery-file problem, the status line.
+/// The session's folder, marked when unsaved.
 fn status_ui(ui: &mut egui::Ui, state: &AppState) {
     let doc = &state.document;
     if let Some(l) = doc.loaded() {
@@ -46,12 +47,29 @@ fn status_ui(ui: &mut egui::Ui, state: &AppState) {
         let mark = if doc.is_dirty() { " (unsaved changes)" } else { "" };
         ui.label(format!("{}{mark}", l.dir.display()));
     }
+}
+
+/// The status bar: a recovery-file problem and the last action's message
+/// (kept out of the menu bar, where it pushed the menus around).
+pub fn status_bar_ui(ui: &mut egui::Ui, state: &AppState) {
+    let doc = &state.document;
+    ui.horizontal(|ui| {
+        ui.weak("Status:");
+        if doc.recovery_problem().is_none() && state.view.status().is_none() {
+            ui.weak("ready");
+        }
+        status_messages(ui, state);
+    });
+}
+
+fn status_messages(ui: &mut egui::Ui, state: &AppState) {
+    let doc = &state.document;
     if let Some(p) = doc.recovery_problem() {
         ui.colored_label(ui.visuals().warn_fg_color, p);
     }
     if let Some(s) = state.view.status() {
         ui.separator();
-        let color = if s.error { ui.visuals().warn_fg_color } else { ui.visuals().weak_text_color() };
+        let color = if s.error { ui.visuals().warn_fg_color } else { ui.visuals().text_color() };
         ui.colored_label(color, &s.text);
     }
 }
