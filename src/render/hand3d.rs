@@ -1,39 +1,73 @@
-//! The 3D skeleton hand, drawn with three-d on egui's own glow context.
+//! The 3D hand, drawn with three-d on egui's own glow context.
 //!
 //! [`HandFrame`] (pure, tested) turns a posed [`HandGeometry`] from
-//! `HandSkeleton::forward_kinematics` into bones, joints and heat-coloured pads,
-//! so the picture and the simulator agree on where every fingertip is.
-//! [`HandScene`] owns the GPU meshes; [`paint_callback`] renders it inside an
+//! `HandSkeleton::forward_kinematics` into a hand with volume: a capsule per
+//! phalanx and metacarpal (a cylinder with a sphere at each joint, thinner
+//! towards the tips), a palm slab between the metacarpals, the thumb web, and
+//! heat-coloured pads on the surface, so the picture and the simulator agree
+//! on where every fingertip is. [`HandScene`] owns the GPU meshes (and a
+//! floor and axes under the wrist); [`paint_callback`] renders it inside an
 //! egui rectangle through an `egui_glow::CallbackFn`.
 
 use std::sync::{Arc, Mutex};
 
 use egui::Color32;
 use three_d::{
-    degrees, vec3, AmbientLight, Camera, ClearState, Context, CpuMaterial, CpuMesh, DirectionalLight, Gm, InnerSpace,
-    InstancedMesh, Instances, Mat4, PhysicalMaterial, Quat, RenderTarget, ScissorBox, Srgba, Vec3, Viewport,
+    degrees, vec3, AmbientLight, Axes, Camera, ClearState, Context, CpuMaterial, CpuMesh, Cull, DirectionalLight, Gm,
+    Indices, InnerSpace, InstancedMesh, Instances, Mat4, Mesh, PhysicalMaterial, Positions, Quat, RenderTarget,
+    ScissorBox, Srgba, Vec3, Viewport,
 };
 
 use crate::sim::hand::HandGeometry;
 
-/// Radius of a bone cylinder, in millimetres.
-const BONE_RADIUS: f32 = 6.0;
-/// Radius of a joint sphere.
-const JOINT_RADIUS: f32 = 7.5;
-/// The colour of bones and joints.
+/// Capsule radii of a finger's segments, millimetres: metacarpal, proximal,
+/// middle, distal phalanx (a hand about 19 cm long).
+const FINGER_RADII: [f32; 4] = [8.5, 9.0, 8.0, 7.0];
+/// The thumb's: metacarpal (TMJ to MPJ), proximal, distal phalanx.
+const THUMB_RADII: [f32; 3] = [11.0, 10.0, 8.5];
+/// Radius of the capsules from the wrist to each metacarpal's base.
+const WRIST_RADIUS: f32 = 10.0;
+/// Half the palm slab's thickness.
+pub const PALM_HALF_THICKNESS: f32 = 8.0;
+/// The colour of the skin.
 pub const BONE_COLOR: Color32 = Color32::from_rgb(226, 196, 168);
 /// The background of the 3D view (the screenshot test looks for it).
 pub const BACKGROUND: Color32 = Color32::from_rgb(22, 26, 34);
+/// The floor under the wrist.
+const FLOOR_COLOR: Color32 = Color32::from_rgb(58, 64, 78);
 
 /// What to draw for one frame: plain data, built without any GL.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct HandFrame {
-    /// Bones as (from, to) in millimetres.
-    pub bones: Vec<([f32; 3], [f32; 3])>,
-    /// Joint centres.
-    pub joints: Vec<[f32; 3]>,
+    /// Capsule bodies as (from, to, radius) in millimetres.
+    pub bones: Vec<([f32; 3], [f32; 3], f32)>,
+    /// Capsule ends and joints: centre and radius.
+    pub joints: Vec<([f32; 3], f32)>,
+    /// The palm's surface: triangles (three corners each), palmar side then dorsal.
+    pub palm: Vec<[[f32; 3]; 3]>,
     /// Pads: centre, radius, colour.
     pub pads: Vec<([f32; 3], f32, Color32)>,
+}
+
+fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn offset(a: [f32; 3], n: [f32; 3], t: f32) -> [f32; 3] {
+    [a[0] + n[0] * t, a[1] + n[1] * t, a[2] + n[2] * t]
+}
+
+/// The triangle's normal (not normalised), from its winding.
+pub fn triangle_normal(t: &[[f32; 3]; 3]) -> [f32; 3] {
+    cross(sub(t[1], t[0]), sub(t[2], t[0]))
 }
 
 impl HandFrame {
@@ -42,33 +76,41 @@ impl HandFrame {
         let p = |q: &nalgebra::Point3<f64>| [q.x as f32, q.y as f32, q.z as f32];
         let mut frame = HandFrame::default();
         let wrist = [0.0f32, 0.0, 0.0];
-        let mut mpjs = Vec::new();
+        // Per finger (thumb apart): metacarpal base and MPJ, for the palm.
+        let mut rays: Vec<([f32; 3], [f32; 3])> = Vec::new();
+        let mut thumb: Vec<[f32; 3]> = Vec::new();
         for digit in &geometry.fingers {
             let joints: Vec<[f32; 3]> = digit.joints.iter().map(p).collect();
+            let is_thumb = digit.name == "thumb";
+            let radii: &[f32] = if is_thumb { &THUMB_RADII } else { &FINGER_RADII };
             if let Some(&first) = joints.first() {
-                frame.bones.push((wrist, first));
+                frame.bones.push((wrist, first, if is_thumb { THUMB_RADII[0] } else { WRIST_RADIUS }));
+                frame.joints.push((first, if is_thumb { THUMB_RADII[0] } else { WRIST_RADIUS }));
             }
-            for w in joints.windows(2) {
-                frame.bones.push((w[0], w[1]));
+            for (k, w) in joints.windows(2).enumerate() {
+                let r = radii.get(k).copied().unwrap_or(7.0);
+                frame.bones.push((w[0], w[1], r));
+                // The far end's cap: the next segment's radius where there is one.
+                let cap = radii.get(k + 1).copied().unwrap_or(r).max(r * 0.9);
+                frame.joints.push((w[1], cap));
             }
-            // Joints but not the tip: the tip pad sits there.
-            frame.joints.extend(joints.iter().take(joints.len().saturating_sub(1)));
-            if digit.name != "thumb" {
-                if let Some(&mpj) = joints.get(1) {
-                    mpjs.push(mpj);
-                }
+            if is_thumb {
+                thumb = joints;
+            } else if let (Some(&base), Some(&mpj)) = (joints.first(), joints.get(1)) {
+                rays.push((base, mpj));
             }
         }
-        // The knuckle line closes the palm.
-        for w in mpjs.windows(2) {
-            frame.bones.push((w[0], w[1]));
+        frame.joints.push((wrist, WRIST_RADIUS));
+        // The knuckle line, a capsule too.
+        for w in rays.windows(2) {
+            frame.bones.push((w[0].1, w[1].1, FINGER_RADII[0]));
         }
-        frame.joints.push(wrist);
+        frame.palm = palm_triangles(wrist, &rays, &thumb);
         for (k, pad) in geometry.pads.iter().enumerate() {
             let color = pad_colors.get(k).copied().unwrap_or(Color32::GRAY);
-            // Lift the pad off the bone along its normal so it is not buried in the cylinder.
-            let c = pad.position + pad.normal * (BONE_RADIUS as f64 * 0.6);
-            frame.pads.push((p(&c), (pad.radius as f32 * 0.55).max(3.0), color));
+            // On the skin: lifted off the bone along the pad's normal by about a capsule radius.
+            let c = pad.position + pad.normal * 4.0;
+            frame.pads.push((p(&c), (pad.radius as f32 * 0.6).max(3.5), color));
         }
         frame
     }
@@ -77,7 +119,7 @@ impl HandFrame {
     pub fn center(&self) -> [f32; 3] {
         let mut lo = [f32::MAX; 3];
         let mut hi = [f32::MIN; 3];
-        for q in self.joints.iter().chain(self.bones.iter().map(|b| &b.1)) {
+        for q in self.joints.iter().map(|j| &j.0) {
             for k in 0..3 {
                 lo[k] = lo[k].min(q[k]);
                 hi[k] = hi[k].max(q[k]);
@@ -88,6 +130,53 @@ impl HandFrame {
         }
         [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, (lo[2] + hi[2]) / 2.0]
     }
+
+    /// The lowest point of the hand along y (the floor goes under it).
+    pub fn lowest_y(&self) -> f32 {
+        self.joints.iter().map(|(c, r)| c[1] - r).fold(f32::INFINITY, f32::min).min(0.0)
+    }
+}
+
+/// The palm slab: the wrist fan and the quads between neighbouring
+/// metacarpals, and the thumb web, offset palmar (+normal) and dorsal, each
+/// triangle wound to face outwards.
+fn palm_triangles(wrist: [f32; 3], rays: &[([f32; 3], [f32; 3])], thumb: &[[f32; 3]]) -> Vec<[[f32; 3]; 3]> {
+    let (Some(first), Some(last)) = (rays.first(), rays.last()) else { return Vec::new() };
+    let mid = rays[rays.len() / 2].1;
+    // The palm's normal: across the knuckles (radial to ulnar) times along the palm, pointing palmar (+z).
+    let mut n = cross(sub(mid, wrist), sub(first.1, last.1));
+    if n[2] < 0.0 {
+        n = [-n[0], -n[1], -n[2]];
+    }
+    let len = dot(n, n).sqrt();
+    if len < 1e-6 {
+        return Vec::new();
+    }
+    let n = [n[0] / len, n[1] / len, n[2] / len];
+    let mut flat: Vec<[[f32; 3]; 3]> = Vec::new();
+    for w in rays.windows(2) {
+        let ((b0, m0), (b1, m1)) = (w[0], w[1]);
+        flat.push([wrist, b0, b1]);
+        flat.push([b0, m0, m1]);
+        flat.push([b0, m1, b1]);
+    }
+    if let (Some(&tmj), Some(&tmp)) = (thumb.first(), thumb.get(1)) {
+        // The thenar eminence and the web to the index.
+        flat.push([wrist, tmj, first.0]);
+        flat.push([tmj, tmp, first.0]);
+        flat.push([tmp, first.1, first.0]);
+    }
+    let mut out = Vec::with_capacity(flat.len() * 2);
+    for side in [1.0f32, -1.0] {
+        for t in &flat {
+            let mut tri = t.map(|c| offset(c, n, side * PALM_HALF_THICKNESS));
+            if dot(triangle_normal(&tri), n) * side < 0.0 {
+                tri.swap(1, 2);
+            }
+            out.push(tri);
+        }
+    }
+    out
 }
 
 /// An orbiting camera: angles in radians, distance in millimetres.
@@ -103,10 +192,14 @@ pub struct OrbitCamera {
 
 impl Default for OrbitCamera {
     fn default() -> Self {
-        // An oblique view of the palm from the radial side: the thumb and the pads face the viewer.
-        Self { yaw: 0.55, pitch: 0.35, distance: 420.0 }
+        // The palm side, a little from the radial side and above: the pads
+        // and the grasp face the viewer (an oblique view tangles a power grasp).
+        Self { yaw: 0.2, pitch: 0.2, distance: 440.0 }
     }
 }
+
+/// How much one point of wheel scrolling zooms (the factor is e^(points x this)).
+pub const WHEEL_ZOOM_PER_POINT: f32 = 0.0012;
 
 impl OrbitCamera {
     /// Turned by a mouse drag of `dx, dy` points.
@@ -157,29 +250,49 @@ fn sphere_at(c: [f32; 3], r: f32) -> Mat4 {
     Mat4::from_translation(v(c)) * Mat4::from_scale(r)
 }
 
-/// The GPU side of the hand: three instanced meshes on egui's GL context.
+/// The GPU side of the hand: instanced capsules, joints and pads, the palm
+/// mesh (made again each frame from the pose), a floor and axes.
 pub struct HandScene {
     context: Context,
     bones: Gm<InstancedMesh, PhysicalMaterial>,
     joints: Gm<InstancedMesh, PhysicalMaterial>,
     pads: Gm<InstancedMesh, PhysicalMaterial>,
+    palm: Gm<Mesh, PhysicalMaterial>,
+    floor: Gm<Mesh, PhysicalMaterial>,
+    axes: Axes,
+}
+
+fn palm_mesh(triangles: &[[[f32; 3]; 3]]) -> CpuMesh {
+    let positions: Vec<Vec3> = triangles.iter().flat_map(|t| t.iter().map(|&c| v(c))).collect();
+    let indices: Vec<u32> = (0..positions.len() as u32).collect();
+    let mut mesh =
+        CpuMesh { positions: Positions::F32(positions), indices: Indices::U32(indices), ..Default::default() };
+    mesh.compute_normals();
+    mesh
 }
 
 impl HandScene {
     /// Creates the meshes on egui's glow context.
     pub fn new(gl: Arc<three_d::context::Context>) -> anyhow::Result<Self> {
         let context = Context::from_gl_context(gl).map_err(|e| anyhow::anyhow!("three-d on egui's GL context: {e}"))?;
-        let material = || {
-            PhysicalMaterial::new_opaque(
+        let material = |albedo: Srgba| {
+            let mut m = PhysicalMaterial::new_opaque(
                 &context,
-                &CpuMaterial { albedo: Srgba::WHITE, roughness: 0.75, metallic: 0.0, ..Default::default() },
-            )
+                &CpuMaterial { albedo, roughness: 0.75, metallic: 0.0, ..Default::default() },
+            );
+            // The palm's two faces are wound outwards; draw both sides anyway.
+            m.render_states.cull = Cull::None;
+            m
         };
         let empty = Instances { transformations: vec![Mat4::from_scale(0.0)], ..Default::default() };
-        let bones = Gm::new(InstancedMesh::new(&context, &empty, &CpuMesh::cylinder(20)), material());
-        let joints = Gm::new(InstancedMesh::new(&context, &empty, &CpuMesh::sphere(14)), material());
-        let pads = Gm::new(InstancedMesh::new(&context, &empty, &CpuMesh::sphere(14)), material());
-        Ok(Self { context, bones, joints, pads })
+        let bones = Gm::new(InstancedMesh::new(&context, &empty, &CpuMesh::cylinder(24)), material(Srgba::WHITE));
+        let joints = Gm::new(InstancedMesh::new(&context, &empty, &CpuMesh::sphere(16)), material(Srgba::WHITE));
+        let pads = Gm::new(InstancedMesh::new(&context, &empty, &CpuMesh::sphere(14)), material(Srgba::WHITE));
+        let nothing = [[[0.0f32; 3]; 3]];
+        let palm = Gm::new(Mesh::new(&context, &palm_mesh(&nothing)), material(srgba(BONE_COLOR)));
+        let floor = Gm::new(Mesh::new(&context, &CpuMesh::square()), material(srgba(FLOOR_COLOR)));
+        let axes = Axes::new(&context, 1.5, 40.0);
+        Ok(Self { context, bones, joints, pads, palm, floor, axes })
     }
 
     /// Renders `frame` into egui's viewport and clip rectangle (both in pixels, y up).
@@ -196,12 +309,12 @@ impl HandScene {
         };
         set(
             &mut self.bones,
-            frame.bones.iter().map(|&(a, b)| cylinder_between(a, b, BONE_RADIUS)).collect(),
+            frame.bones.iter().map(|&(a, b, r)| cylinder_between(a, b, r)).collect(),
             vec![bone_color; frame.bones.len()],
         );
         set(
             &mut self.joints,
-            frame.joints.iter().map(|&c| sphere_at(c, JOINT_RADIUS)).collect(),
+            frame.joints.iter().map(|&(c, r)| sphere_at(c, r)).collect(),
             vec![bone_color; frame.joints.len()],
         );
         set(
@@ -209,6 +322,17 @@ impl HandScene {
             frame.pads.iter().map(|&(c, r, _)| sphere_at(c, r)).collect(),
             frame.pads.iter().map(|&(_, _, col)| srgba(col)).collect(),
         );
+        if !frame.palm.is_empty() {
+            self.palm.geometry = Mesh::new(&self.context, &palm_mesh(&frame.palm));
+        }
+        // The floor: a square of 40 cm in the x-z plane, under the lowest point.
+        let floor_y = frame.lowest_y() - 15.0;
+        self.floor.set_transformation(
+            Mat4::from_translation(vec3(0.0, floor_y, 0.0))
+                * Mat4::from_angle_x(degrees(-90.0))
+                * Mat4::from_scale(200.0),
+        );
+        self.axes.set_transformation(Mat4::from_translation(vec3(0.0, floor_y + 1.0, 0.0)));
 
         let target = frame.center();
         let eye = camera.eye(target);
@@ -228,7 +352,13 @@ impl HandScene {
         target_rt.clear_partially(scissor, ClearState::depth(1.0)).render_partially(
             scissor,
             &cam,
-            self.bones.into_iter().chain(&self.joints).chain(&self.pads),
+            self.bones
+                .into_iter()
+                .chain(&self.joints)
+                .chain(&self.pads)
+                .chain(&self.palm)
+                .chain(&self.floor)
+                .chain(&self.axes),
             &[&ambient, &key, &fill],
         );
     }
@@ -278,7 +408,7 @@ mod tests {
         let colors = vec![Color32::RED; g.pads.len()];
         let f = HandFrame::from_geometry(&g, &colors);
         assert_eq!(f.pads.len(), sk.pads.len());
-        // Every digit: wrist-to-first bone plus one per joint pair; 3 knuckle links.
+        // Every digit: wrist-to-first capsule plus one per joint pair; 3 knuckle links.
         let expected: usize = g.fingers.iter().map(|d| d.joints.len()).sum::<usize>() + 3;
         assert_eq!(f.bones.len(), expected);
         // The index tip pad sits within a few millimetres of the index fingertip.
@@ -289,6 +419,45 @@ mod tests {
         assert!(d < 20.0, "index pad {d} mm from the tip");
         let c = f.center();
         assert!(c[1] > 40.0 && c[1] < 150.0, "{c:?}");
+    }
+
+    #[test]
+    fn the_hand_has_volume_fingers_taper_and_the_palm_is_a_slab() {
+        let sk = HandSkeleton::load_default();
+        let g = sk.forward_kinematics(&HandPose::flat());
+        let f = HandFrame::from_geometry(&g, &[]);
+        // Capsules: every body has a radius of several millimetres, thinner towards the tip.
+        assert!(f.bones.iter().all(|b| b.2 >= 6.5), "{:?}", f.bones);
+        let index: Vec<f32> = f.bones.iter().skip(5).take(4).map(|b| b.2).collect();
+        assert!(index.windows(2).skip(1).all(|w| w[1] < w[0]), "the index tapers: {index:?}");
+        // Every capsule's two ends have a sphere.
+        for (a, b, _) in &f.bones {
+            for end in [a, b] {
+                assert!(f.joints.iter().any(|(c, _)| c == end), "a capsule end without a cap: {end:?}");
+            }
+        }
+        // The palm: triangles on both faces (9 between the four metacarpals,
+        // 3 of the thumb's web, each side); between the metacarpals the
+        // palmar ones face +z (palmar), the dorsal ones -z.
+        assert_eq!(f.palm.len(), 2 * 12, "{} triangles", f.palm.len());
+        let half = f.palm.len() / 2;
+        assert!(f.palm[..9].iter().all(|t| triangle_normal(t)[2] > 0.0), "{:?}", &f.palm[..9]);
+        assert!(f.palm[half..half + 9].iter().all(|t| triangle_normal(t)[2] < 0.0));
+        let z = |t: &[[f32; 3]; 3]| t.iter().map(|c| c[2]).sum::<f32>() / 3.0;
+        assert!(z(&f.palm[0]) - z(&f.palm[half]) > PALM_HALF_THICKNESS, "the slab has thickness");
+        // The floor goes under everything.
+        assert!(f.lowest_y() < 0.0);
+    }
+
+    #[test]
+    fn the_default_camera_looks_at_the_palm_and_the_wheel_zooms_gently() {
+        // +z is palmar: the eye is on the palm side, not far round.
+        let cam = OrbitCamera::default();
+        let e = cam.eye([0.0, 0.0, 0.0]);
+        assert!(e[2] > 0.9 * cam.distance, "{e:?}");
+        // A typical wheel notch (50 points) zooms by under 10 %.
+        let notch = (50.0 * WHEEL_ZOOM_PER_POINT).exp();
+        assert!(notch > 1.0 && notch < 1.1, "{notch}");
     }
 
     #[test]

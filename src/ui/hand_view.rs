@@ -1,12 +1,13 @@
-//! The 3D hand panel: the skeleton posed by the current frame's calibrated
-//! angles, pads coloured by their values; drag to orbit, scroll to zoom.
+//! The 3D hand panel: the hand (capsules, a palm) posed by the current
+//! frame's calibrated angles, pads coloured by their values; drag to orbit,
+//! scroll to zoom (gently), double-click or "Reset view" for the palm-side view.
 
 use std::sync::{Arc, Mutex};
 
 use super::scene::SceneCache;
 use crate::app::LoadedSession;
 use crate::data::Demonstration;
-use crate::render::hand3d::{paint_callback, HandFrame, HandScene, OrbitCamera, BACKGROUND};
+use crate::render::hand3d::{paint_callback, HandFrame, HandScene, OrbitCamera, BACKGROUND, WHEEL_ZOOM_PER_POINT};
 use crate::render::heatmap::heat_color;
 
 /// The panel's own state: the GPU scene (none without a GL renderer, e.g. in
@@ -46,17 +47,23 @@ impl HandView {
         ui.horizontal(|ui| {
             ui.strong("Hand");
             ui.label(format!("{}: {}", demo.user, user_hand.caption()));
+            if ui.small_button("Reset view").on_hover_text("The palm-side view (or double-click the hand)").clicked() {
+                self.camera = OrbitCamera::default();
+            }
         });
         let size = ui.available_size().max(egui::vec2(60.0, 60.0));
-        let (rect, response) = ui.allocate_exact_size(size, egui::Sense::drag());
+        let (rect, response) = ui.allocate_exact_size(size, egui::Sense::click_and_drag());
         ui.painter().rect_filled(rect, egui::CornerRadius::same(2), BACKGROUND);
+        if response.double_clicked() {
+            self.camera = OrbitCamera::default();
+        }
         if response.dragged() {
             let d = response.drag_delta();
             self.camera = self.camera.dragged(d.x, d.y);
         }
         if response.hovered() {
             let (zoom, scroll) = ui.input(|i| (i.zoom_delta(), i.smooth_scroll_delta().y));
-            let factor = if zoom != 1.0 { zoom } else { (scroll * 0.003).exp() };
+            let factor = if zoom != 1.0 { zoom } else { (scroll * WHEEL_ZOOM_PER_POINT).exp() };
             if factor != 1.0 {
                 self.camera = self.camera.zoomed(factor);
             }
