@@ -232,6 +232,14 @@ fn the_timeline_reads_well_header_tooltips_legend_go_to_and_tier_toggles() {
     h.run();
     assert!((h.state().playback().time - 2.5).abs() < 0.02, "{}", h.state().playback().time);
 
+    // The control bar is one line at 1280 px (nothing wraps under Start).
+    let start = h.get_by_label("Start").rect();
+    for other in ["End", "Forward"] {
+        assert!((h.get_by_label(other).rect().top() - start.top()).abs() < 1.0, "{other} wrapped");
+    }
+    let readout = h.get_by_label_contains(" s / ").rect();
+    assert!((readout.center().y - start.center().y).abs() < 4.0, "the readout wrapped: {readout:?} vs {start:?}");
+
     // Messages go to the status bar at the bottom, not the menu bar.
     h.state_mut().apply(grasplab::app::FileCommand::Save);
     h.run();

@@ -15,7 +15,7 @@
 //! filled band with its two edges is drawn per channel, one point per column.
 
 use egui::{Color32, Stroke};
-use egui_plot::{Corner, FilledArea, Legend, Plot, VLine};
+use egui_plot::{AxisHints, Corner, FilledArea, Legend, Plot, VLine};
 
 use crate::data::{ChannelKind, Demonstration, DeviceProfile};
 
@@ -471,8 +471,14 @@ pub const VALUE_AXIS_WIDTH: f32 = 60.0;
 /// A plot that pans and zooms in time only (the view's), its values fit to
 /// the data, its ruler in the timeline's format.
 fn plot_widget(name: &'static str, unit: &'static str) -> Plot<'static> {
+    // Small value labels that show from 12 px apart: egui_plot drops a label
+    // taller than the spacing and fades them in from 20 to 30 px, which at
+    // this height left a plot with no value on its axis at all.
+    let y_axis =
+        AxisHints::new_y().label(unit).label_spacing(12.0..=14.0).tick_label_font(egui::FontId::proportional(10.0));
     Plot::new(("channel plot", name))
         .height(PLOT_HEIGHT)
+        .custom_y_axes(vec![y_axis])
         .y_axis_min_width(VALUE_AXIS_WIDTH)
         .legend(Legend::default().position(Corner::LeftTop))
         .allow_zoom([true, false])
@@ -481,7 +487,6 @@ fn plot_widget(name: &'static str, unit: &'static str) -> Plot<'static> {
         .allow_boxed_zoom(false)
         .allow_double_click_reset(false)
         .auto_bounds([false, true])
-        .y_axis_label(unit)
         .x_axis_formatter(|mark, _| format_time(mark.value, mark.step_size))
 }
 

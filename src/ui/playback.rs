@@ -1,5 +1,5 @@
 //! The playback control bar: start, segment and frame steps, play/pause,
-//! speed and zoom to fit, pushed as [`TimeCommand`]s; the playhead itself is
+//! speed; zoom to fit and go to a time; pushed as [`TimeCommand`]s; the playhead itself is
 //! [`crate::app::playback::Playback`].
 
 use crate::app::playback::{Playback, SPEED_RANGE};
@@ -13,10 +13,12 @@ use crate::app::{Command, TimeCommand};
 pub fn controls_ui(ui: &mut egui::Ui, playback: &Playback, axis: &TimeAxis, commands: &mut Vec<Command>) {
     // Plain words: egui's default fonts have no media-control glyphs.
     ui.horizontal_wrapped(|ui| {
+        // Short words and a short slider: the bar fits one line at 1280 px.
+        ui.spacing_mut().slider_width = 72.0;
         if ui.button("Start").on_hover_text("First frame (Home)").clicked() {
             commands.push(TimeCommand::JumpStart.into());
         }
-        if ui.button("Prev segment").on_hover_text("Start of this or the previous segment (Page Up)").clicked() {
+        if ui.button("Prev seg").on_hover_text("Start of this or the previous segment (Page Up)").clicked() {
             commands.push(TimeCommand::PrevSegment.into());
         }
         if ui.button("Back").on_hover_text("One frame back (←)").clicked() {
@@ -29,7 +31,7 @@ pub fn controls_ui(ui: &mut egui::Ui, playback: &Playback, axis: &TimeAxis, comm
         if ui.button("Forward").on_hover_text("One frame forward (→)").clicked() {
             commands.push(TimeCommand::StepFrames(1).into());
         }
-        if ui.button("Next segment").on_hover_text("Start of the next segment (Page Down)").clicked() {
+        if ui.button("Next seg").on_hover_text("Start of the next segment (Page Down)").clicked() {
             commands.push(TimeCommand::NextSegment.into());
         }
         if ui.button("End").on_hover_text("Last frame (End)").clicked() {
@@ -51,12 +53,16 @@ pub fn controls_ui(ui: &mut egui::Ui, playback: &Playback, axis: &TimeAxis, comm
             axis.frame_start(frame),
             axis.duration()
         ));
-        go_to_time(ui, axis, commands);
-        ui.separator();
-        if ui.button("Zoom to fit").on_hover_text("Show the whole recording (F)").clicked() {
-            commands.push(TimeCommand::ZoomToFit.into());
-        }
     });
+}
+
+/// "Zoom to fit" and the go-to-time field (in the timeline's legend row,
+/// so the control bar fits one line at 1280 px).
+pub fn view_controls_ui(ui: &mut egui::Ui, axis: &TimeAxis, commands: &mut Vec<Command>) {
+    go_to_time(ui, axis, commands);
+    if ui.button("Zoom to fit").on_hover_text("Show the whole recording (F)").clicked() {
+        commands.push(TimeCommand::ZoomToFit.into());
+    }
 }
 
 /// The go-to-time field: a time in seconds (or m:ss) and Enter moves the

@@ -11,7 +11,7 @@
 use egui::{Color32, CornerRadius, Painter, Pos2, Rect, Response, Sense, Stroke, Vec2};
 
 use super::palette::{kind_color, role_color};
-use super::playback::controls_ui;
+use super::playback::{controls_ui, view_controls_ui};
 use crate::app::errors::{marks_of, ErrorMark};
 use crate::app::time::{format_time, TimeAxis, TimeView};
 use crate::app::{AppState, Command, EditCommand, TimeCommand, ViewCommand};
@@ -295,7 +295,8 @@ pub fn timeline_panel(ui: &mut egui::Ui, state: &AppState, demo: &Demonstration,
 }
 
 /// The tiers' colour legend (the thesis's role colours and the error
-/// markers') and a checkbox per tier to show or hide it.
+/// markers'), a checkbox per tier to show or hide it, the go-to-time field
+/// and "Zoom to fit".
 fn legend_ui(ui: &mut egui::Ui, tiers: &[String], view: &crate::app::View, commands: &mut Vec<Command>) {
     ui.horizontal_wrapped(|ui| {
         ui.spacing_mut().item_spacing.x = 4.0;
@@ -330,6 +331,8 @@ fn legend_ui(ui: &mut egui::Ui, tiers: &[String], view: &crate::app::View, comma
                 commands.push(ViewCommand::ToggleTier(name.clone()).into());
             }
         }
+        ui.separator();
+        view_controls_ui(ui, view.axis(), commands);
     });
 }
 
@@ -465,7 +468,9 @@ fn draw_error_marks(painter: &Painter, layout: &Layout, input: &TimelineInput<'_
         let (x0, x1) = (x0.max(left), x1.min(right).max(x0.max(left) + 3.0));
         drawn_to = x1.max(x0 + 1.0);
         let r = Rect::from_min_max(Pos2::new(x0, strip_top), Pos2::new(x1, strip_top + GAP - 4.0));
-        painter.rect_filled(r, CornerRadius::same(2), kind_color(e.kind));
+        // A dark outline: neighbouring markers of one kind stay apart.
+        let outline = Stroke::new(1.0, Color32::from_gray(15));
+        painter.rect(r, CornerRadius::same(2), kind_color(e.kind), outline, egui::StrokeKind::Inside);
         if x1 - x0 > 10.0 {
             let letter = match e.kind {
                 ErrorKind::Substitution => "S",
