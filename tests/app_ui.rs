@@ -213,6 +213,10 @@ fn the_timeline_reads_well_header_tooltips_legend_go_to_and_tier_toggles() {
     h.run();
     h.get_by_label_contains("reference (the tier you edit");
 
+    // The sample is simulated: its ground truth is a tier too.
+    let has_truth = h.state().session().expect("open").session.demonstrations[h.state().selected()].truth.is_some();
+    assert!(has_truth, "the sample keeps the simulator's truth");
+    h.get_by_role_and_label(egui::accesskit::Role::CheckBox, "truth");
     // Hiding the hypothesis tier: one tier less, and back.
     let tall = h.get_by_label("Timeline").rect().height();
     h.get_by_role_and_label(egui::accesskit::Role::CheckBox, "hypothesis").click();

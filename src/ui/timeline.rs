@@ -256,6 +256,11 @@ pub fn timeline_panel(ui: &mut egui::Ui, state: &AppState, demo: &Demonstration,
         Tier { name: "hypothesis", segments: demo.hypothesis.as_ref().map(|h| h.segments.as_slice()) },
         Tier { name: "reference", segments: demo.reference.as_deref() },
     ];
+    // The simulator's ground truth, when the session has it (a simulated
+    // session): what the reference and the hypothesis are checked against.
+    if let Some(truth) = demo.truth.as_deref() {
+        tiers.push(Tier { name: "truth", segments: Some(truth) });
+    }
     // A training run shown from the training window, below the reference:
     // its hypothesis of this demonstration ("(none)" when it did not
     // recognise it, e.g. a training demonstration).
