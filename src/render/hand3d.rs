@@ -18,7 +18,10 @@ use three_d::{
     ScissorBox, Srgba, Vec3, Viewport,
 };
 
+use nalgebra::Isometry3;
+
 use crate::sim::hand::HandGeometry;
+use crate::sim::objects::Shape;
 
 /// Capsule radii of a finger's segments, millimetres: metacarpal, proximal,
 /// middle, distal phalanx (a hand about 19 cm long).
@@ -47,6 +50,46 @@ pub struct HandFrame {
     pub palm: Vec<[[f32; 3]; 3]>,
     /// Pads: centre, radius, colour.
     pub pads: Vec<([f32; 3], f32, Color32)>,
+    /// The grasped object, when known: its solid and where it sits in the hand frame.
+    pub object: Option<(Shape, Isometry3<f64>)>,
+}
+
+/// The colour of a grasped object.
+const OBJECT_COLOR: Color32 = Color32::from_rgb(96, 150, 200);
+
+/// The matrix that takes three-d's unit mesh for `shape` (sphere of radius
+/// 1, cylinder from x = 0 to 1 of radius 1, cube from -1 to 1) to the
+/// object in the hand frame.
+pub fn object_matrix(shape: &Shape, frame: &Isometry3<f64>) -> Mat4 {
+    let m = frame.to_homogeneous();
+    let iso = Mat4::new(
+        m[(0, 0)] as f32,
+        m[(1, 0)] as f32,
+        m[(2, 0)] as f32,
+        0.0,
+        m[(0, 1)] as f32,
+        m[(1, 1)] as f32,
+        m[(2, 1)] as f32,
+        0.0,
+        m[(0, 2)] as f32,
+        m[(1, 2)] as f32,
+        m[(2, 2)] as f32,
+        0.0,
+        m[(0, 3)] as f32,
+        m[(1, 3)] as f32,
+        m[(2, 3)] as f32,
+        1.0,
+    );
+    let local = match *shape {
+        Shape::Sphere { radius } => Mat4::from_scale(radius as f32),
+        Shape::Cylinder { radius, half_length } => {
+            // The mesh's x (0..1) becomes the object's z (-h..h), its y and z the object's x and y.
+            let (r, h) = (radius as f32, half_length as f32);
+            Mat4::new(0.0, 0.0, 2.0 * h, 0.0, r, 0.0, 0.0, 0.0, 0.0, r, 0.0, 0.0, 0.0, 0.0, -h, 1.0)
+        }
+        Shape::Cuboid { half } => Mat4::from_nonuniform_scale(half[0] as f32, half[1] as f32, half[2] as f32),
+    };
+    iso * local
 }
 
 fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
@@ -260,6 +303,8 @@ pub struct HandScene {
     palm: Gm<Mesh, PhysicalMaterial>,
     floor: Gm<Mesh, PhysicalMaterial>,
     axes: Axes,
+    /// The grasped object's meshes: sphere, cylinder, cube.
+    solids: [Gm<Mesh, PhysicalMaterial>; 3],
 }
 
 fn palm_mesh(triangles: &[[[f32; 3]; 3]]) -> CpuMesh {
@@ -292,7 +337,9 @@ impl HandScene {
         let palm = Gm::new(Mesh::new(&context, &palm_mesh(&nothing)), material(srgba(BONE_COLOR)));
         let floor = Gm::new(Mesh::new(&context, &CpuMesh::square()), material(srgba(FLOOR_COLOR)));
         let axes = Axes::new(&context, 1.5, 40.0);
-        Ok(Self { context, bones, joints, pads, palm, floor, axes })
+        let solid = |mesh: CpuMesh| Gm::new(Mesh::new(&context, &mesh), material(srgba(OBJECT_COLOR)));
+        let solids = [solid(CpuMesh::sphere(24)), solid(CpuMesh::cylinder(32)), solid(CpuMesh::cube())];
+        Ok(Self { context, bones, joints, pads, palm, floor, axes, solids })
     }
 
     /// Renders `frame` into egui's viewport and clip rectangle (both in pixels, y up).
@@ -349,16 +396,21 @@ impl HandScene {
         let fill = DirectionalLight::new(&self.context, 0.6, Srgba::WHITE, vec3(0.3, 0.5, 1.0));
         let target_rt = RenderTarget::screen(&self.context, viewport.width, viewport.height);
         // Depth only: clearing colour here would wipe what egui already painted.
+        let mut objects: Vec<&dyn three_d::Object> =
+            vec![&self.bones, &self.joints, &self.pads, &self.palm, &self.floor, &self.axes];
+        if let Some((shape, frame_iso)) = &frame.object {
+            let k = match shape {
+                Shape::Sphere { .. } => 0,
+                Shape::Cylinder { .. } => 1,
+                Shape::Cuboid { .. } => 2,
+            };
+            self.solids[k].set_transformation(object_matrix(shape, frame_iso));
+            objects.push(&self.solids[k]);
+        }
         target_rt.clear_partially(scissor, ClearState::depth(1.0)).render_partially(
             scissor,
             &cam,
-            self.bones
-                .into_iter()
-                .chain(&self.joints)
-                .chain(&self.pads)
-                .chain(&self.palm)
-                .chain(&self.floor)
-                .chain(&self.axes),
+            objects,
             &[&ambient, &key, &fill],
         );
     }
@@ -447,6 +499,23 @@ mod tests {
         assert!(z(&f.palm[0]) - z(&f.palm[half]) > PALM_HALF_THICKNESS, "the slab has thickness");
         // The floor goes under everything.
         assert!(f.lowest_y() < 0.0);
+    }
+
+    #[test]
+    fn object_matrices_put_the_unit_meshes_where_the_solids_are() {
+        let frame = Isometry3::translation(10.0, 60.0, 20.0);
+        let p = |m: Mat4, q: [f32; 3]| {
+            let r = m * three_d::vec4(q[0], q[1], q[2], 1.0);
+            [r.x, r.y, r.z]
+        };
+        // A cylinder along its z: the mesh's x = 0 and 1 go to z = -h and +h, radius r across.
+        let cyl = object_matrix(&Shape::Cylinder { radius: 15.0, half_length: 60.0 }, &frame);
+        assert_eq!(p(cyl, [0.0, 0.0, 0.0]), [10.0, 60.0, -40.0]);
+        assert_eq!(p(cyl, [1.0, 1.0, 0.0]), [25.0, 60.0, 80.0]);
+        let cube = object_matrix(&Shape::Cuboid { half: [40.0, 25.0, 5.0] }, &frame);
+        assert_eq!(p(cube, [1.0, -1.0, 1.0]), [50.0, 35.0, 25.0]);
+        let ball = object_matrix(&Shape::Sphere { radius: 30.0 }, &frame);
+        assert_eq!(p(ball, [0.0, 1.0, 0.0]), [10.0, 90.0, 20.0]);
     }
 
     #[test]
