@@ -333,13 +333,7 @@ fn error_counts_agree_across_browser_errors_window_and_n() {
         }
         visited.push(now);
     }
-    // Errors starting at the same frame of a demonstration are one stop.
-    let stops = {
-        let l = h.state().session().expect("open");
-        let mut keys: Vec<(usize, usize)> =
-            grasplab::app::errors::all_errors(l).iter().map(|e| (e.demo, e.start_frame())).collect();
-        keys.dedup();
-        keys.len()
-    };
-    assert_eq!(visited.len(), stops, "N stops at every marked error: {visited:?}");
+    // Every one, in the list's order (errors starting at one frame too).
+    let expected: Vec<Option<usize>> = (0..counted).map(Some).collect();
+    assert_eq!(visited, expected, "N stops at every marked error");
 }

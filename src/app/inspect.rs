@@ -52,13 +52,20 @@ fn show_error(view: &mut View, loaded: &LoadedSession, index: usize) {
     }
 }
 
-/// The index (in the inspector's list) of the next or previous error from the playhead.
+/// The index (in the inspector's list) of the next or previous error from
+/// the playhead. On the error last jumped to, the list is stepped from it, so
+/// errors that start at one frame are each visited; elsewhere the next one
+/// starts at or after the playhead (an error at the very first frame too),
+/// the previous one before it.
 fn neighbour_error(view: &View, loaded: &LoadedSession, forward: bool) -> Option<usize> {
     let errors = all_errors(loaded);
     let here = (view.selected, view.frame());
     let key = |e: &Located<'_>| (e.demo, e.start_frame());
+    if let Some(k) = view.inspector.current.filter(|&k| errors.get(k).is_some_and(|e| key(e) == here)) {
+        return if forward { (k + 1 < errors.len()).then_some(k + 1) } else { k.checked_sub(1) };
+    }
     if forward {
-        errors.iter().position(|e| key(e) > here)
+        errors.iter().position(|e| key(e) >= here)
     } else {
         errors.iter().rposition(|e| key(e) < here)
     }
