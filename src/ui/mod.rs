@@ -179,19 +179,25 @@ impl GraspApp {
     /// The app without eframe or a GL context (benchmarks, tests): everything
     /// but the 3D scene, as under kittest. Drive it with [`Self::frame_ui`].
     pub fn headless(ctx: &egui::Context, session_dir: Option<&Path>) -> Self {
-        Self::with_hand(ctx, HandView::new(None), Settings::default(), session_dir)
+        Self::with_hand(ctx, HandView::new(None), NativeDialogs::detect(false), Settings::default(), session_dir)
     }
 
     /// As [`GraspApp::new`] with these settings (recent sessions, speed).
     pub fn with_settings(cc: &eframe::CreationContext<'_>, settings: Settings, session_dir: Option<&Path>) -> Self {
-        Self::with_hand(&cc.egui_ctx, HandView::new(cc.gl.clone()), settings, session_dir)
+        // Native dialogs only from the real (glow) window: kittest has no GL
+        // context, and a GTK dialog would block it.
+        let native = NativeDialogs::detect(cc.gl.is_some());
+        Self::with_hand(&cc.egui_ctx, HandView::new(cc.gl.clone()), native, settings, session_dir)
     }
 
-    fn with_hand(ctx: &egui::Context, hand: HandView, settings: Settings, session_dir: Option<&Path>) -> Self {
+    fn with_hand(
+        ctx: &egui::Context,
+        hand: HandView,
+        native: NativeDialogs,
+        settings: Settings,
+        session_dir: Option<&Path>,
+    ) -> Self {
         ctx.set_visuals(egui::Visuals::dark());
-        // Native dialogs only from the real (glow) window: kittest and the
-        // benchmarks have no GL context, and a GTK dialog would block them.
-        let native = NativeDialogs::detect(hand.scene.is_some());
         let mut app = Self {
             state: AppState::new(settings),
             ctx: ctx.clone(),
