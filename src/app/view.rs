@@ -37,6 +37,10 @@ pub struct View {
     pub(super) help_shown: bool,
     pub(super) training_shown: bool,
     pub(super) status: Option<Status>,
+    /// The training run whose hypotheses the timeline shows as a tier.
+    pub(super) shown_run: Option<String>,
+    /// The timeline tiers hidden (by name).
+    pub(super) hidden_tiers: Vec<String>,
 }
 
 impl Default for View {
@@ -52,11 +56,23 @@ impl Default for View {
             help_shown: false,
             training_shown: false,
             status: None,
+            shown_run: None,
+            hidden_tiers: Vec::new(),
         }
     }
 }
 
 impl View {
+    /// Whether the timeline tier of this name is hidden.
+    pub fn tier_hidden(&self, name: &str) -> bool {
+        self.hidden_tiers.iter().any(|t| t == name)
+    }
+
+    /// The training run shown as a tier in the timeline, if any.
+    pub fn shown_run(&self) -> Option<&str> {
+        self.shown_run.as_deref()
+    }
+
     /// The index of the demonstration shown.
     pub fn selected(&self) -> usize {
         self.selected
@@ -179,6 +195,13 @@ impl View {
                 }
             }
             ViewCommand::ToggleHelp => self.help_shown = !self.help_shown,
+            ViewCommand::ShowRun(name) => self.shown_run = name,
+            ViewCommand::ToggleTier(name) => match self.hidden_tiers.iter().position(|t| *t == name) {
+                Some(k) => {
+                    self.hidden_tiers.remove(k);
+                }
+                None => self.hidden_tiers.push(name),
+            },
         }
     }
 

@@ -32,6 +32,7 @@ pub mod help;
 pub mod import_dialog;
 pub mod inspector;
 pub mod palette;
+pub mod path_prompt;
 pub mod playback;
 pub mod scene;
 pub mod settings;
@@ -59,11 +60,16 @@ use hand_view::HandView;
 use help::HelpWindow;
 use import_dialog::ImportDialog;
 use inspector::InspectorWindow;
+use path_prompt::{NativeDialogs, PathAnswer, PathPrompt, PathRequest};
 use scene::SceneCache;
 use shortcuts::ShortcutTable;
 use tier_files::{ExportDialog, TierImportDialog, TierImportWindow};
 use training::TrainingPanel;
 use windows::{AppWindow, WindowContext};
+
+/// The height the tactile pads and the 3D hand keep before the channel
+/// plots show (the plots go first in a small window, the timeline last).
+pub const CENTRAL_MIN_HEIGHT: f32 = 140.0;
 
 /// The window size the app opens with.
 pub const INITIAL_SIZE: [f32; 2] = [1280.0, 860.0];
@@ -86,7 +92,6 @@ pub fn run_app(session_dir: Option<PathBuf>) -> anyhow::Result<()> {
 }
 
 /// The app's windows, drawn over the panels in this order.
-#[derive(Default)]
 pub struct Windows {
     /// The recovery offer and the unsaved-changes question.
     pub questions: Questions,
@@ -104,9 +109,25 @@ pub struct Windows {
     pub export: ExportDialog,
     /// The tier import dialog.
     pub tier_import: TierImportWindow,
+    /// The path window (typed path or native dialog), drawn over the others.
+    pub path: PathPrompt,
 }
 
 impl Windows {
+    fn new(native: NativeDialogs) -> Self {
+        Self {
+            questions: Questions,
+            inspector: InspectorWindow::default(),
+            training: TrainingPanel::default(),
+            help: HelpWindow::default(),
+            error: ErrorWindow::default(),
+            import: ImportDialog::default(),
+            export: ExportDialog::default(),
+            tier_import: TierImportWindow::default(),
+            path: PathPrompt::new(native),
+        }
+    }
+
     /// Every window, in drawing order.
     fn list(&mut self) -> [&mut dyn AppWindow; 8] {
         [
@@ -134,6 +155,9 @@ pub struct GraspApp {
     menu: Vec<MenuEntry>,
     shortcuts: ShortcutTable,
     windows: Windows,
+    /// The timeline panel's height in the last frame (the room the other
+    /// bottom panel leaves it).
+    timeline_height: Option<f32>,
 }
 
 impl GraspApp {
@@ -155,15 +179,24 @@ impl GraspApp {
     /// The app without eframe or a GL context (benchmarks, tests): everything
     /// but the 3D scene, as under kittest. Drive it with [`Self::frame_ui`].
     pub fn headless(ctx: &egui::Context, session_dir: Option<&Path>) -> Self {
-        Self::with_hand(ctx, HandView::new(None), Settings::default(), session_dir)
+        Self::with_hand(ctx, HandView::new(None), NativeDialogs::detect(false), Settings::default(), session_dir)
     }
 
     /// As [`GraspApp::new`] with these settings (recent sessions, speed).
     pub fn with_settings(cc: &eframe::CreationContext<'_>, settings: Settings, session_dir: Option<&Path>) -> Self {
-        Self::with_hand(&cc.egui_ctx, HandView::new(cc.gl.clone()), settings, session_dir)
+        // Native dialogs only from the real (glow) window: kittest has no GL
+        // context, and a GTK dialog would block it.
+        let native = NativeDialogs::detect(cc.gl.is_some());
+        Self::with_hand(&cc.egui_ctx, HandView::new(cc.gl.clone()), native, settings, session_dir)
     }
 
-    fn with_hand(ctx: &egui::Context, hand: HandView, settings: Settings, session_dir: Option<&Path>) -> Self {
+    fn with_hand(
+        ctx: &egui::Context,
+        hand: HandView,
+        native: NativeDialogs,
+        settings: Settings,
+        session_dir: Option<&Path>,
+    ) -> Self {
         ctx.set_visuals(egui::Visuals::dark());
         let mut app = Self {
             state: AppState::new(settings),
@@ -174,7 +207,8 @@ impl GraspApp {
             scene: SceneCache::default(),
             menu: file_menu_entries(),
             shortcuts: ShortcutTable::default(),
-            windows: Windows::default(),
+            windows: Windows::new(native),
+            timeline_height: None,
         };
         if let Some(dir) = session_dir {
             let effects = app.state.open(dir);
@@ -202,8 +236,8 @@ impl GraspApp {
     /// Carries out one effect; returns the command a dialog's answer becomes.
     fn effect(&mut self, effect: Effect) -> Option<Command> {
         match effect {
-            Effect::AskFolder(purpose) => return file_menu::ask_folder(purpose),
-            Effect::AskFile(purpose) => return file_menu::ask_file(purpose),
+            Effect::AskFolder(purpose) => self.windows.path.ask(PathRequest::Folder(purpose)),
+            Effect::AskFile(purpose) => self.windows.path.ask(PathRequest::File(purpose)),
             Effect::Close => self.ctx.send_viewport_cmd(egui::ViewportCommand::Close),
             Effect::CancelClose => self.ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose),
             Effect::Repaint => self.ctx.request_repaint(),
@@ -251,17 +285,40 @@ impl GraspApp {
         }
 
         egui::Panel::top("top_bar").show(ui, |ui| top_bar::top_bar_ui(ui, &self.state, &self.menu, &mut commands));
+        egui::Panel::bottom("status_bar").show(ui, |ui| top_bar::status_bar_ui(ui, &self.state));
         self.panels_ui(ui, &mut commands);
         let cx = WindowContext { state: &self.state, shortcuts: self.shortcuts.entries() };
         for window in self.windows.list() {
             window.show(&ctx, &cx, &mut commands);
         }
+        self.path_window(&ctx, &mut commands);
         // Closing asks first when there are unsaved changes (the reducer decides).
         if ctx.input(|i| i.viewport().close_requested()) && !self.state.document.close_allowed() {
             commands.push(FileCommand::RequestClose.into());
         }
         for c in commands {
             self.apply(c);
+        }
+    }
+
+    /// The path window: opened by the windows that asked for a path this
+    /// frame, its answer handed to whoever asked.
+    fn path_window(&mut self, ctx: &egui::Context, commands: &mut Vec<Command>) {
+        let w = &mut self.windows;
+        if let Some(r) = w.import.asked.take().or_else(|| w.export.asked.take()) {
+            w.path.ask(r);
+        }
+        w.path.ui(ctx);
+        match w.path.take_answer() {
+            Some(PathAnswer::Command(c)) => {
+                if matches!(c, Command::File(FileCommand::ExportTiers { .. })) {
+                    w.export.open = false;
+                }
+                commands.push(c);
+            }
+            Some(PathAnswer::Mapping(p)) => w.import.set_mapping(p),
+            Some(PathAnswer::CsvFiles(f)) => w.import.set_files(f),
+            None => {}
         }
     }
 
@@ -279,7 +336,9 @@ impl GraspApp {
             return;
         };
         let view = &self.state.view;
-        egui::Panel::left("browser").resizable(true).default_size(250.0).show(ui, |ui| {
+        let width = ui.available_width();
+        let browser = egui::Panel::left("browser").resizable(true).default_size(250f32.min(width * 0.3));
+        browser.max_size((width * 0.5).max(120.0)).show(ui, |ui| {
             browser::browser_ui(ui, loaded, view.selected(), &mut self.browser, commands);
         });
         let Some(demo) = view.demo(loaded) else {
@@ -289,13 +348,23 @@ impl GraspApp {
             return;
         };
         let frame = view.frame();
-        // Added before the timeline's panel so that it sits below it.
-        egui::Panel::bottom("channels").resizable(false).show(ui, |ui| {
-            self.channels.ui(ui, loaded, demo, view.axis(), view.time_view(), frame, commands);
-        });
-        egui::Panel::bottom("timeline").resizable(false).show(ui, |ui| {
+        // The timeline is the last thing to shrink: the plots get what is
+        // left after it and the central panel's minimum (none at all when
+        // not even their picker row fits).
+        let timeline_height = self.timeline_height.unwrap_or(220.0);
+        let spare = ui.available_height() - timeline_height - CENTRAL_MIN_HEIGHT;
+        if let Some(max_plots) = channels::plots_fitting(spare) {
+            // Added before the timeline's panel so that it sits below it.
+            egui::Panel::bottom("channels").resizable(false).show(ui, |ui| {
+                self.channels.ui(ui, loaded, demo, view.axis(), view.time_view(), frame, max_plots, commands);
+            });
+        } else {
+            self.channels.left_out();
+        }
+        let shown = egui::Panel::bottom("timeline").resizable(false).show(ui, |ui| {
             timeline::timeline_panel(ui, &self.state, demo, commands);
         });
+        self.timeline_height = Some(shown.response.rect.height());
         let (hand, scene) = (&mut self.hand, &self.scene);
         egui::CentralPanel::default().show(ui, |ui| {
             ui.columns(2, |cols| {
@@ -418,6 +487,11 @@ impl GraspApp {
         &mut self.windows.training
     }
 
+    /// The channel plots' panel state.
+    pub fn channels(&self) -> &channels::ChannelPanel {
+        &self.channels
+    }
+
     /// The channel plots' panel state (which channels are shown).
     pub fn channels_mut(&mut self) -> &mut channels::ChannelPanel {
         &mut self.channels
@@ -431,6 +505,11 @@ impl GraspApp {
     /// The import dialog.
     pub fn import_dialog(&self) -> &ImportDialog {
         &self.windows.import
+    }
+
+    /// The path window (what it asks, its text and error).
+    pub fn path_prompt(&self) -> &PathPrompt {
+        &self.windows.path
     }
 
     /// The tier import dialog, while it is shown.
