@@ -246,7 +246,7 @@ fn adapting_to_a_user_shows_the_accuracy_before_and_after_and_adopts() {
 
 #[test]
 fn runs_are_kept_with_the_session_and_shown_as_a_tier() {
-    let (mut h, copy) = harness();
+    let (mut h, copy) = custom_harness();
     for group in ["Grasps", "RLS", "GARBAGE"] {
         set_number(&mut h, group, 3.0);
     }
