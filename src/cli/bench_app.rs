@@ -63,6 +63,11 @@ pub struct BenchAppArgs {
     /// demonstration.
     #[arg(long, value_name = "DIR")]
     pub session: Option<PathBuf>,
+    /// Scrub in the real window (eframe, glow, the 3D hand) instead of
+    /// headless: needs a display (a desktop, or `xvfb-run`); prints the UI
+    /// work and the interval between frames per zoom level.
+    #[arg(long)]
+    pub window: bool,
 }
 
 /// The zoom levels scrubbed: the whole hour, 10 min, 1 min, 10 s, 1 s.
@@ -129,6 +134,15 @@ pub struct BenchAppReport {
 
 /// Runs the benchmark and prints it.
 pub fn run(args: &BenchAppArgs) -> Result<()> {
+    if args.window {
+        let report = super::bench_app_window::measure(args)?;
+        if args.json {
+            println!("{}", serde_json::to_string_pretty(&report)?);
+        } else {
+            print!("{}", super::bench_app_window::render(&report));
+        }
+        return Ok(());
+    }
     let report = measure(args)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
@@ -244,7 +258,8 @@ fn perturbed(truth: &[Segment], frames: usize, seed: u64) -> Vec<Segment> {
     out
 }
 
-fn percentiles(v: &[f64]) -> [f64; 3] {
+/// Median, 95th percentile and maximum (zeros for none).
+pub(crate) fn percentiles(v: &[f64]) -> [f64; 3] {
     let mut v = v.to_vec();
     v.sort_by(f64::total_cmp);
     match v.len() {
@@ -529,6 +544,7 @@ mod tests {
             json: false,
             with_training: false,
             session: Some(dir.clone()),
+            window: false,
         };
         let r = measure(&args).expect("the benchmark opens the sample");
         let sample = crate::data::Session::load(&dir).expect("the sample loads");
@@ -549,6 +565,7 @@ mod tests {
             json: false,
             with_training: false,
             session: None,
+            window: false,
         };
         let r = measure(&args).expect("the benchmark runs");
         assert_eq!(r.session, 1);

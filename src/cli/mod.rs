@@ -3,6 +3,7 @@
 pub mod adapt_cmd;
 pub mod bench;
 pub mod bench_app;
+pub mod bench_app_window;
 pub mod bench_htk;
 pub mod bench_load;
 pub mod calibrate_cmd;
@@ -65,6 +66,27 @@ pub struct AppArgs {
     /// loads), else the bundled sample.
     #[arg(value_name = "DIR")]
     pub session: Option<PathBuf>,
+    /// Start with the playhead at this time (seconds) of the first demonstration.
+    #[arg(long, value_name = "SECONDS")]
+    pub at: Option<f64>,
+    /// The window's size in points, e.g. `1024x700`.
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    pub size: Option<[f32; 2]>,
+    /// Windows to open at the start.
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub show: Vec<crate::ui::StartWindow>,
+}
+
+/// `WxH` in points, each between 200 and 10000.
+fn parse_size(s: &str) -> Result<[f32; 2], String> {
+    let bad = || format!("{s:?} is not a window size WxH such as 1024x700 (each 200 to 10000)");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let w: f32 = w.trim().parse().map_err(|_| bad())?;
+    let h: f32 = h.trim().parse().map_err(|_| bad())?;
+    if !(200.0..=10000.0).contains(&w) || !(200.0..=10000.0).contains(&h) {
+        return Err(bad());
+    }
+    Ok([w, h])
 }
 
 /// The subcommands.
@@ -128,7 +150,13 @@ pub fn run(cli: Cli, mem: &dyn MemoryProbe) -> Result<()> {
         Some(Command::Calibrate(a)) => calibrate_cmd::run(&a),
         Some(Command::Export(a)) => import_export::run_export(&a),
         Some(Command::Info(a)) => info_cmd::run(&a),
-        Some(Command::App(a)) => crate::ui::run_app(a.session),
+        Some(Command::App(a)) => {
+            if let Some(t) = a.at {
+                checks::finite("--at", t)?;
+            }
+            let start = crate::ui::StartOptions { at: a.at, size: a.size, show: a.show };
+            crate::ui::run_app_with(a.session, start)
+        }
         None => crate::ui::run_app(cli.session),
     }
 }

@@ -55,7 +55,7 @@ pub struct HandFrame {
 }
 
 /// The colour of a grasped object.
-const OBJECT_COLOR: Color32 = Color32::from_rgb(96, 150, 200);
+pub const OBJECT_COLOR: Color32 = Color32::from_rgb(96, 150, 200);
 
 /// The matrix that takes three-d's unit mesh for `shape` (sphere of radius
 /// 1, cylinder from x = 0 to 1 of radius 1, cube from -1 to 1) to the

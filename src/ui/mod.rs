@@ -77,16 +77,53 @@ pub const INITIAL_SIZE: [f32; 2] = [1280.0, 860.0];
 /// Opens the app window and runs until it is closed: on `session_dir` when
 /// given, else on the last session if it still loads, else on the bundled sample.
 pub fn run_app(session_dir: Option<PathBuf>) -> anyhow::Result<()> {
-    let options = eframe::NativeOptions {
+    run_app_with(session_dir, StartOptions::default())
+}
+
+/// A window the app can open at the start (`grasplab app --show ...`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum StartWindow {
+    /// Help: the shortcuts (F1).
+    Help,
+    /// The error inspector.
+    Errors,
+    /// The training window.
+    Training,
+}
+
+/// How the app starts besides its session: where the playhead is, the
+/// window's size, the windows open.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct StartOptions {
+    /// The playhead's time in seconds.
+    pub at: Option<f64>,
+    /// The window's inner size in points.
+    pub size: Option<[f32; 2]>,
+    /// Windows open at the start.
+    pub show: Vec<StartWindow>,
+}
+
+/// The native options of the app's window (glow, a depth buffer for the 3D hand).
+pub fn native_options(size: [f32; 2]) -> eframe::NativeOptions {
+    eframe::NativeOptions {
         renderer: eframe::Renderer::Glow,
         depth_buffer: 24,
-        viewport: egui::ViewportBuilder::default().with_inner_size(INITIAL_SIZE).with_title("grasplab"),
+        viewport: egui::ViewportBuilder::default().with_inner_size(size).with_title("grasplab"),
         ..Default::default()
-    };
+    }
+}
+
+/// [`run_app`] with start options.
+pub fn run_app_with(session_dir: Option<PathBuf>, start: StartOptions) -> anyhow::Result<()> {
+    let options = native_options(start.size.unwrap_or(INITIAL_SIZE));
     eframe::run_native(
         "grasplab",
         options,
-        Box::new(move |cc| Ok(Box::new(GraspApp::start(cc, session_dir.as_deref())))),
+        Box::new(move |cc| {
+            let mut app = GraspApp::start(cc, session_dir.as_deref());
+            app.apply_start(&start);
+            Ok(Box::new(app))
+        }),
     )
     .map_err(|e| anyhow::anyhow!("the app window: {e}"))
 }
@@ -263,6 +300,20 @@ impl GraspApp {
     pub fn open_at_start(&mut self, explicit: Option<&Path>) {
         let effects = self.state.open_at_start(explicit);
         self.carry_out(effects);
+    }
+
+    /// Applies `grasplab app`'s start options: the playhead, the windows open.
+    pub fn apply_start(&mut self, start: &StartOptions) {
+        if let Some(t) = start.at {
+            self.apply(crate::app::TimeCommand::Seek(t));
+        }
+        for w in &start.show {
+            match w {
+                StartWindow::Help => self.apply(crate::app::ViewCommand::ToggleHelp),
+                StartWindow::Errors => self.apply(crate::app::InspectCommand::ToggleWindow),
+                StartWindow::Training => self.apply(crate::app::TrainingCommand::ToggleWindow),
+            }
+        }
     }
 
     /// One frame of the whole UI: what [`eframe::App::ui`] runs, callable
