@@ -119,6 +119,25 @@ fn the_help_window_lists_the_shortcuts() {
 }
 
 #[test]
+fn every_help_entry_is_reachable_by_searching_for_it() {
+    let mut h = harness();
+    h.key_press(Key::F1);
+    h.run();
+    let table = grasplab::ui::shortcuts::table();
+    assert!(!table.is_empty());
+    for s in &table {
+        let field = h.get_by_role_and_label(egui::accesskit::Role::TextInput, "Search:");
+        field.set_text_value_accesskit(s.description);
+        h.run();
+        assert!(
+            h.query_all_by_label(s.description).next().is_some(),
+            "{:?} is not found by searching for it in Help",
+            s.description
+        );
+    }
+}
+
+#[test]
 fn an_unreadable_session_shows_an_error_and_the_app_carries_on() {
     let dir = tempfile::tempdir().expect("tempdir");
     std::fs::write(dir.path().join("session.json"), "{ not json").expect("write");

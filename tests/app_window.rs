@@ -149,52 +149,9 @@ fn the_real_window_at_a_power_grasp_with_help_and_in_a_small_window() {
 
 #[test]
 fn the_real_window_shows_the_hand_and_the_four_segment_colours() {
-    if !have("xvfb-run") {
-        assert!(std::env::var_os("GRASPLAB_REQUIRE_XVFB").is_none(), "xvfb-run is required here");
-        eprintln!("skipped: xvfb-run is not installed (see .ci/run)");
-        return;
-    }
-    let shot: PathBuf = Path::new(env!("CARGO_TARGET_TMPDIR")).join("app_window.png");
-    let _ = std::fs::remove_file(&shot);
-    // Fresh persisted settings: no last session, so the start opens the sample,
-    // and the developer's own settings are neither read nor overwritten.
-    let data_home = Path::new(env!("CARGO_TARGET_TMPDIR")).join("app_window_data");
-    let _ = std::fs::remove_dir_all(&data_home);
-    let mut child = Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1280x900x24", env!("CARGO_BIN_EXE_grasplab")])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .env("EFRAME_SCREENSHOT_TO", &shot)
-        .env("XDG_DATA_HOME", &data_home)
-        .env("LIBGL_ALWAYS_SOFTWARE", "1")
-        .stdin(Stdio::null())
-        .spawn()
-        .expect("xvfb-run starts");
-    let start = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().expect("wait") {
-            break s;
-        }
-        if start.elapsed() > Duration::from_secs(120) {
-            let _ = child.kill();
-            panic!("the app did not write its screenshot within 120 s");
-        }
-        std::thread::sleep(Duration::from_millis(100));
-    };
-    assert!(status.success(), "the app exited with {status}");
-    let img = Image::load(&shot);
+    let Some(img) = shoot("app_window", &[]) else { return };
     assert!(img.w >= 800 && img.h >= 600, "{}x{}", img.w, img.h);
-
-    // The 3D view: the bounding box of its background colour.
-    let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
-    for y in 0..img.h {
-        for x in 0..img.w {
-            let p = img.px(x, y);
-            if p == [BACKGROUND.r(), BACKGROUND.g(), BACKGROUND.b()] {
-                (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
-            }
-        }
-    }
-    assert!(x1 > x0 + 100 && y1 > y0 + 100, "the 3D view's background is on screen ({x0},{y0})-({x1},{y1})");
+    let (x0, y0, x1, y1) = view_3d(&img);
     let (mut drawn, mut skin) = (0usize, 0usize);
     for y in y0..=y1 {
         for x in x0..=x1 {
@@ -219,5 +176,4 @@ fn the_real_window_shows_the_hand_and_the_four_segment_colours() {
         let n = img.count(c);
         assert!(n > 100, "{name} colour {c:?} appears ({n} pixels)");
     }
-    eprintln!("screenshot: {}", shot.display());
 }

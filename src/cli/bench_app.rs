@@ -29,6 +29,7 @@ use crate::data::{Demonstration, Hypothesis, RawFrames, Session, Split};
 use crate::model::Segment;
 use crate::sim::corpus::{simulate_corpus, CorpusConfig};
 use crate::sim::postures::GRASPS;
+use crate::ui::bench_window::percentiles;
 use crate::ui::headless::{Headless, TimelineProbe};
 
 /// Settings of `grasplab bench app`.
@@ -70,8 +71,7 @@ pub struct BenchAppArgs {
     pub window: bool,
 }
 
-/// The zoom levels scrubbed: the whole hour, 10 min, 1 min, 10 s, 1 s.
-pub const ZOOM_SPANS: [f64; 5] = [3600.0, 600.0, 60.0, 10.0, 1.0];
+pub use crate::ui::bench_window::ZOOM_SPANS;
 
 /// The figures of one zoom level.
 #[derive(Debug, Clone, Serialize)]
@@ -135,11 +135,16 @@ pub struct BenchAppReport {
 /// Runs the benchmark and prints it.
 pub fn run(args: &BenchAppArgs) -> Result<()> {
     if args.window {
-        let report = super::bench_app_window::measure(args)?;
+        let session = match &args.session {
+            Some(dir) => crate::data::Session::load(dir)?,
+            None => long_session(args.seconds, args.seed)?,
+        };
+        let size = [args.width.max(200.0), args.height.max(200.0)];
+        let report = crate::ui::bench_window::measure(session, size, args.frames)?;
         if args.json {
             println!("{}", serde_json::to_string_pretty(&report)?);
         } else {
-            print!("{}", super::bench_app_window::render(&report));
+            print!("{}", crate::ui::bench_window::render(&report));
         }
         return Ok(());
     }
@@ -256,16 +261,6 @@ fn perturbed(truth: &[Segment], frames: usize, seed: u64) -> Vec<Segment> {
         last.end = frames - 1;
     }
     out
-}
-
-/// Median, 95th percentile and maximum (zeros for none).
-pub(crate) fn percentiles(v: &[f64]) -> [f64; 3] {
-    let mut v = v.to_vec();
-    v.sort_by(f64::total_cmp);
-    match v.len() {
-        0 => [0.0; 3],
-        n => [v[n / 2], v[((n as f64 * 0.95).ceil() as usize).clamp(1, n) - 1], v[n - 1]],
-    }
 }
 
 fn ms(since: Instant) -> f64 {

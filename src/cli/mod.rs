@@ -3,7 +3,6 @@
 pub mod adapt_cmd;
 pub mod bench;
 pub mod bench_app;
-pub mod bench_app_window;
 pub mod bench_htk;
 pub mod bench_load;
 pub mod calibrate_cmd;

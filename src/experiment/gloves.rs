@@ -250,8 +250,7 @@ fn run_one(sc: &Scenario, user_norm: bool, tick: &(dyn Fn(&str) + Sync)) -> Resu
     let mut linear_ok = [true; 2];
     let mut choices = Vec::new();
     for (k, (train, test)) in folds.iter().enumerate() {
-        let (features, why) = pipeline::recipe::features_for(&session, &session.mask);
-        let mut spec = pipeline::recipe::default_spec(features, session.mask.clone());
+        let (mut spec, why) = pipeline::recipe::default_spec_for(&session, session.mask.clone());
         if !user_norm {
             spec.user_norm = None;
         }
@@ -276,9 +275,15 @@ fn run_one(sc: &Scenario, user_norm: bool, tick: &(dyn Fn(&str) + Sync)) -> Resu
     }
     let ev: Evaluation = pipeline::score(&session, &demos, &hyps);
     let c = &ev.counts;
-    let frames: f64 = session.demonstrations.iter().map(recorded_s).sum();
-    let missing: f64 =
-        session.demonstrations.iter().map(|d| missing_s(d, session.profile.frame_rate_hz)).sum::<f64>() + 0.0;
+    // Gaps as `import csv` reports them (steps over three median periods).
+    let gap_params = crate::data::timing::GapParams::default();
+    let frames: f64 = session.demonstrations.iter().map(Demonstration::duration).sum();
+    let missing: f64 = session
+        .demonstrations
+        .iter()
+        .map(|d| crate::data::timing::GapReport::of(&d.timestamps, &gap_params).missing_s)
+        .sum::<f64>()
+        + 0.0;
     Ok(ScenarioResult {
         name: sc.name.to_string(),
         what: sc.what.to_string(),
@@ -295,20 +300,6 @@ fn run_one(sc: &Scenario, user_norm: bool, tick: &(dyn Fn(&str) + Sync)) -> Resu
         choices,
         seconds: start.elapsed().as_secs_f64(),
     })
-}
-
-/// Seconds from a recording's first to its last timestamp.
-fn recorded_s(d: &Demonstration) -> f64 {
-    match (d.timestamps.first(), d.timestamps.last()) {
-        (Some(a), Some(b)) => b - a,
-        _ => 0.0,
-    }
-}
-
-/// Seconds missing in gaps (steps longer than three nominal periods, less one period each).
-fn missing_s(d: &Demonstration, rate_hz: f64) -> f64 {
-    let period = rate_hz.recip();
-    d.timestamps.windows(2).map(|w| w[1] - w[0]).filter(|&step| step > 3.0 * period).map(|step| step - period).sum()
 }
 
 /// The report as Markdown.

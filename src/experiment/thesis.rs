@@ -150,8 +150,7 @@ fn spec(features: FeatureSet, cfg: &ThesisConfig) -> TrainSpec {
 /// model's shape chosen on held-out data ([`pipeline::shape`]), the grammar
 /// built from the trained classes, the session's mask stored with the models.
 fn recipe_spec(session: &Session, cfg: &ThesisConfig) -> TrainSpec {
-    let (features, _) = pipeline::recipe::features_for(session, &session.mask);
-    let mut s = pipeline::recipe::default_spec(features, session.mask.clone());
+    let (mut s, _) = pipeline::recipe::default_spec_for(session, session.mask.clone());
     s.iterations = cfg.iterations;
     s.topologies = TopologyConfig::with_states(cfg.states);
     // The thesis experiments tune the penalty on 32 training demonstrations

@@ -70,6 +70,13 @@ pub fn default_spec(features: FeatureSet, mask: SensorMask) -> TrainSpec {
     spec
 }
 
+/// [`default_spec`] with the features [`features_for`] chooses for the
+/// session's glove under `mask`; returns the spec and why those features.
+pub fn default_spec_for(session: &Session, mask: SensorMask) -> (TrainSpec, String) {
+    let (features, why) = features_for(session, &mask);
+    (default_spec(features, mask), why)
+}
+
 /// Where the time-aligned segments of a bootstrap come from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LabelSource {

@@ -185,10 +185,7 @@ fn add(s: &mut UserStats, obs: &ObsMatrix, dims: &[usize], d: &Demonstration) {
         }
     }
     s.frames += obs.len();
-    s.seconds += match (d.timestamps.first(), d.timestamps.last()) {
-        (Some(a), Some(b)) if b > a => b - a,
-        _ => 0.0,
-    };
+    s.seconds += d.duration().max(0.0);
 }
 
 fn mean(s: &UserStats) -> Vec<f64> {

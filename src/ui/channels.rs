@@ -252,6 +252,8 @@ pub struct ChannelPanel {
     /// The last plot's data area (left and right x), to check it against
     /// the timeline's bars.
     last_area: Option<(f32, f32)>,
+    /// The last drawn plot's time range (seconds): its x bounds.
+    last_range: Option<(f64, f64)>,
     /// How many plots the last frame drew (fewer than chosen in a small window).
     drawn: usize,
 }
@@ -270,6 +272,11 @@ impl ChannelPanel {
     /// The last drawn plot's data area (left and right x, points).
     pub fn last_data_area(&self) -> Option<(f32, f32)> {
         self.last_area
+    }
+
+    /// The last drawn plot's time range in seconds (its x bounds).
+    pub fn last_time_range(&self) -> Option<(f64, f64)> {
+        self.last_range
     }
 
     /// The channels shown (profile indices).
@@ -450,6 +457,7 @@ impl ChannelPanel {
         self.last_area = Some((area.left(), area.right()));
         let bounds = response.transform.bounds();
         let (x0, x1) = (bounds.min()[0], bounds.max()[0]);
+        self.last_range = Some((x0, x1));
         let tolerance = view.span * 1e-6;
         if x1 > x0 && ((x0 - view.start).abs() > tolerance || (x1 - view.end()).abs() > tolerance) {
             commands.push(TimeCommand::SetView(TimeView { start: x0, span: x1 - x0 }).into());

@@ -40,8 +40,9 @@ impl AppWindow for HelpWindow {
         let max_height = (ctx.content_rect().height() - 80.0).max(120.0);
         egui::Window::new("Help: shortcuts").open(&mut open).resizable(true).max_height(max_height).show(ctx, |ui| {
             ui.horizontal(|ui| {
-                ui.label("Search:");
-                ui.add(egui::TextEdit::singleline(&mut self.search).hint_text("a key or a word").desired_width(200.0));
+                let l = ui.label("Search:");
+                ui.add(egui::TextEdit::singleline(&mut self.search).hint_text("a key or a word").desired_width(200.0))
+                    .labelled_by(l.id);
             });
             ui.separator();
             egui::ScrollArea::vertical().max_height(max_height - 60.0).show(ui, |ui| {

@@ -27,6 +27,7 @@ pub mod confusion;
 pub mod dialogs;
 pub mod file_menu;
 pub mod hand_view;
+pub mod bench_window;
 pub mod headless;
 pub mod help;
 pub mod import_dialog;

@@ -167,8 +167,7 @@ impl TrainingForm {
             Recipe::Custom => self.spec(),
             Recipe::Default => {
                 let mask = self.mask.clone().unwrap_or_else(|| session.mask.clone());
-                let (features, _) = crate::pipeline::recipe::features_for(session, &mask);
-                let mut spec = crate::pipeline::recipe::default_spec(features, mask);
+                let (mut spec, _) = crate::pipeline::recipe::default_spec_for(session, mask);
                 spec.prep.garbage_between_pairs = self.garbage_insertion != GarbageInsertion::None;
                 spec.prep.garbage_at_ends = self.garbage_insertion == GarbageInsertion::PairsAndEnds;
                 spec
@@ -987,8 +986,7 @@ mod tests {
     fn the_form_trains_with_the_default_recipe_unless_asked_for_its_settings() {
         let session = sample();
         let form = TrainingForm::default();
-        let (features, _) = crate::pipeline::recipe::features_for(&session, &session.mask);
-        let default = crate::pipeline::recipe::default_spec(features, session.mask.clone());
+        let (default, _) = crate::pipeline::recipe::default_spec_for(&session, session.mask.clone());
         assert_eq!(form.spec_for(&session), default);
         let request = form.request(&session, "m", false).expect("request");
         assert_eq!(request.spec, default);

@@ -1,5 +1,5 @@
 //! `grasplab bench app --window`: the same scrub of the one-hour
-//! demonstration as the headless benchmark ([`super::bench_app`]), in the real
+//! demonstration as the headless benchmark (`cli::bench_app`), in the real
 //! window (eframe, glow, the 3D hand drawn by three-d), under a desktop or
 //! Xvfb. Two figures per zoom level: the UI work of a frame (the app's
 //! `ui`, which also prepares the hand's scene) and the interval between
@@ -11,10 +11,22 @@ use std::time::Instant;
 
 use anyhow::{anyhow, Context as _, Result};
 
-use super::bench_app::{long_session, BenchAppArgs, ZOOM_SPANS};
 use crate::app::time::{TimeAxis, TimeView};
 use crate::app::{LoadedSession, TimeCommand};
 use crate::ui::GraspApp;
+
+/// The zoom levels scrubbed: the whole hour, 10 min, 1 min, 10 s, 1 s.
+pub const ZOOM_SPANS: [f64; 5] = [3600.0, 600.0, 60.0, 10.0, 1.0];
+
+/// Median, 95th percentile and maximum (zeros for none).
+pub fn percentiles(v: &[f64]) -> [f64; 3] {
+    let mut v = v.to_vec();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => [0.0; 3],
+        n => [v[n / 2], v[((n as f64 * 0.95).ceil() as usize).clamp(1, n) - 1], v[n - 1]],
+    }
+}
 
 /// One zoom level's figures in the real window.
 #[derive(Debug, Clone, serde::Serialize)]
@@ -129,30 +141,26 @@ impl WindowBench {
                 .map(|(k, &span)| WindowZoom {
                     span_s: span.min(duration),
                     frames: self.ui[k].len(),
-                    ui_ms: super::bench_app::percentiles(&self.ui[k]),
-                    interval_ms: super::bench_app::percentiles(&self.intervals[k]),
+                    ui_ms: percentiles(&self.ui[k]),
+                    interval_ms: percentiles(&self.intervals[k]),
                 })
                 .collect(),
         }
     }
 }
 
-/// Runs the scrub in a real window and returns what it measured.
-pub fn measure(args: &BenchAppArgs) -> Result<WindowReport> {
-    let session = match &args.session {
-        Some(dir) => crate::data::Session::load(dir)?,
-        None => long_session(args.seconds, args.seed)?,
-    };
+/// Scrubs the first demonstration of `session` in a real window of `size`
+/// points, `frames` frames per zoom level, and returns what it measured.
+pub fn measure(session: crate::data::Session, size: [f32; 2], frames: usize) -> Result<WindowReport> {
     if session.demonstrations.is_empty() {
         return Err(anyhow!("the session has no demonstration to scrub"));
     }
     let loaded = LoadedSession::from_session(std::path::PathBuf::from("<in memory>"), session);
-    let size = [args.width.max(200.0), args.height.max(200.0)];
     let out: Arc<Mutex<Option<WindowReport>>> = Arc::new(Mutex::new(None));
     let mut options = crate::ui::native_options(size);
     options.glow_options.vsync = false;
     let result = Arc::clone(&out);
-    let frames = args.frames.max(2);
+    let frames = frames.max(2);
     eframe::run_native(
         "grasplab bench",
         options,
