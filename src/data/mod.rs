@@ -16,6 +16,7 @@ pub mod dof;
 pub mod error;
 pub mod features;
 pub mod link;
+pub mod motion;
 pub mod profile;
 pub mod repair;
 pub mod session;

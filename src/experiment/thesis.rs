@@ -48,7 +48,7 @@ impl ThesisConfig {
             corpus: CorpusConfig::thesis(seed),
             iterations: 8,
             states: 9,
-            state_sweep: (3..=11).collect(),
+            state_sweep: (5..=11).collect(),
             max_iterations: 12,
         }
     }

@@ -1,7 +1,8 @@
 //! Forward-backward over a composite model (a chain of models, as HTK's HERest
 //! builds one from a transcription), with Baum-Welch accumulation.
 //!
-//! Everything is in the log domain. A composite position is one model of the
+//! Everything is in the log domain, log-additions through the table-based
+//! [`super::gaussian::log_add_fast`]. A composite position is one model of the
 //! chain; entry and exit states are non-emitting, so a model whose entry links
 //! straight to its exit (a "tee" model) may be passed in zero frames.
 //!
@@ -13,7 +14,7 @@
 //! - `bent[t][k]`: log P(o_t..o_{T-1} | at the entry of position k with o_t next).
 
 use super::emission::EmissionTable;
-use super::gaussian::{log_add, LSMALL, LZERO};
+use super::gaussian::{log_add_fast as log_add, LSMALL, LZERO};
 use super::hmm::ModelSet;
 use super::logtrans::LogTrans;
 use super::obs::ObsMatrix;

@@ -12,6 +12,53 @@ pub const LZERO: f64 = -1.0e10;
 /// Values below this are treated as log zero.
 pub const LSMALL: f64 = -0.5e10;
 
+/// Steps per unit of the [`log_add_fast`] table.
+const SOFTPLUS_STEPS: f64 = 64.0;
+/// The table reaches this far below zero; beyond it `ln(1 + e^d)` is under
+/// f64's epsilon relative to any score and the sum is the larger term.
+const SOFTPLUS_REACH: f64 = 36.7;
+
+/// `ln(1 + e^d)` and the logistic `e^d / (1 + e^d)` at `d = -i / 64`, for
+/// [`log_add_fast`]'s Taylor steps.
+static SOFTPLUS: std::sync::LazyLock<Vec<(f64, f64)>> = std::sync::LazyLock::new(|| {
+    let n = (SOFTPLUS_REACH * SOFTPLUS_STEPS).ceil() as usize + 2;
+    (0..n)
+        .map(|i| {
+            let d = -(i as f64) / SOFTPLUS_STEPS;
+            let e = d.exp();
+            ((1.0 + e).ln(), e / (1.0 + e))
+        })
+        .collect()
+});
+
+/// [`log_add`] without calling `exp` and `ln`: `ln(1 + e^d)` comes from a
+/// table at steps of 1/64 and a fourth-order Taylor step from the nearest
+/// entry (the derivatives of `ln(1 + e^d)` are polynomials in the logistic
+/// function, so one stored logistic value gives all of them). The absolute
+/// error is below 1e-13 (the step is at most 1/128, the fifth derivative is
+/// below 1/8: (1/128)^5 / 120 / 8 = 3e-14), far under the ulp of a
+/// log-likelihood of a whole recording, so the sums of forward-backward are
+/// those of [`log_add`] to every digit that matters; it is several times
+/// faster, and forward-backward spends most of its time in log-additions.
+#[inline]
+pub fn log_add_fast(a: f64, b: f64) -> f64 {
+    let (hi, lo) = if a > b { (a, b) } else { (b, a) };
+    if lo < LSMALL {
+        return hi;
+    }
+    let d = lo - hi;
+    if d < -SOFTPLUS_REACH {
+        return hi;
+    }
+    let i = (-d * SOFTPLUS_STEPS + 0.5) as usize;
+    let r = d + i as f64 / SOFTPLUS_STEPS;
+    let (f, s) = SOFTPLUS[i];
+    let s2 = s * (1.0 - s);
+    let s3 = s2 * (1.0 - 2.0 * s);
+    let s4 = s2 * (1.0 - 6.0 * s + 6.0 * s * s);
+    hi + f + r * (s + r * (0.5 * s2 + r * (s3 * (1.0 / 6.0) + r * (s4 * (1.0 / 24.0)))))
+}
+
 /// `ln(exp(a) + exp(b))` without overflow or underflow, log zero aware.
 #[inline]
 pub fn log_add(a: f64, b: f64) -> f64 {
@@ -210,6 +257,26 @@ mod tests {
         assert_eq!(log_add(LZERO, -3.0), -3.0);
         assert_eq!(log_add(-1000.0, 0.0), 0.0);
         assert!((log_add(-1.0, -2.0) - ((-1f64).exp() + (-2f64).exp()).ln()).abs() < 1e-14);
+    }
+
+    #[test]
+    fn log_add_fast_equals_log_add() {
+        // Every difference from 0 to beyond the table's reach, finely, and
+        // around large scores where the ulp is coarse.
+        let mut worst: f64 = 0.0;
+        for k in 0..400_000 {
+            let d = -(k as f64) * 1e-4;
+            for hi in [0.0, -3.5, 1234.5, -2.3e6] {
+                let (a, b) = (hi, hi + d);
+                let exact = hi + (1.0 + d.exp()).ln();
+                worst = worst.max((log_add_fast(a, b) - exact).abs() - f64::EPSILON * hi.abs());
+                assert_eq!(log_add_fast(a, b), log_add_fast(b, a));
+            }
+        }
+        assert!(worst < 1e-13, "largest error {worst:e}");
+        assert_eq!(log_add_fast(LZERO, -3.0), -3.0);
+        assert_eq!(log_add_fast(-3.0, LZERO), -3.0);
+        assert_eq!(log_add_fast(-1000.0, 0.0), 0.0);
     }
 
     #[test]

@@ -338,43 +338,82 @@ pub fn train(
     };
     if let Some(search) = &spec.shapes {
         let (chosen, note) = shape::choose(session, train, spec, search, control)?;
-        let (mut tm, cancelled) = train_shaped(session, train, &chosen, name, control)?;
+        let (mut tm, cancelled, _) = train_shaped(session, train, &chosen, name, control, None)?;
         tm.report.notes.insert(0, note);
         return Ok((tm, cancelled));
     }
-    train_shaped(session, train, spec, name, control)
+    let (tm, cancelled, _) = train_shaped(session, train, spec, name, control, None)?;
+    Ok((tm, cancelled))
 }
 
-/// [`train`] with the shapes as the spec gives them.
+/// The single-Gaussian models of a training run before any mixture split,
+/// with their report: what every component count of one shape starts from.
+pub(crate) type SingleStage = (ModelSet, TrainReport);
+
+/// The training examples of `train` with their features and the segments
+/// `start` gives them.
+fn examples_of<'a>(train: &[&'a Demonstration], obs: &'a [ObsMatrix], start: &'a recipe::Start) -> Vec<Example<'a>> {
+    train
+        .iter()
+        .zip(obs)
+        .enumerate()
+        .map(|(k, (d, o))| Example { id: &d.id, obs: o, labels: &d.transcription, segments: start.segments(k, d) })
+        .collect()
+}
+
+/// [`train`] with the shapes as the spec gives them. `single` is the
+/// single-Gaussian stage of this shape on these demonstrations when a run
+/// with another component count made it already: the mixture passes then
+/// start from it, which is what a run of its own would do. Returns the
+/// single-Gaussian stage too (`None` when cancelled before it was made).
 fn train_shaped(
     session: &Session,
     train: &[&Demonstration],
     spec: &TrainSpec,
     name: &str,
     control: &Control<'_>,
-) -> Result<(TrainedModels, bool)> {
+    single: Option<&SingleStage>,
+) -> Result<(TrainedModels, bool, Option<SingleStage>)> {
     let obs: Vec<ObsMatrix> = train.par_iter().map(|d| features_of(session, d, spec)).collect::<Result<Vec<_>>>()?;
     let input_notes = check_training_input(session, train, &obs, spec);
-    let start = recipe::resolve_start(session, train, spec);
-    let examples: Vec<Example<'_>> = train
-        .iter()
-        .zip(&obs)
-        .enumerate()
-        .map(|(k, (d, o))| Example { id: &d.id, obs: o, labels: &d.transcription, segments: start.segments(k, d) })
-        .collect();
     let inv = &session.inventory;
-    let mut outcome = match start.mode {
-        InitMode::Flat | InitMode::Auto => flat_trained(inv, spec, &examples, control)?,
-        InitMode::Bootstrap => bootstrap_with_fallback(inv, spec, &examples, &start, control)?,
+    let resolved = recipe::resolve_start(session, train, spec);
+    let realigned = match single {
+        None => realigned_start(inv, spec, &examples_of(train, &obs, &resolved), &resolved, control)?,
+        Some(_) => None,
     };
-    let (Outcome::Done(_, r) | Outcome::Cancelled(_, r)) = &mut outcome;
-    r.init = start.note.clone();
-    let (mut models, mut report) = match outcome {
-        Outcome::Done(m, r) => (m, r),
-        Outcome::Cancelled(m, r) => {
-            return Ok((TrainedModels { name: name.to_string(), spec: spec.clone(), models: m, report: r }, true))
+    let start = realigned.as_ref().unwrap_or(&resolved);
+    let examples = examples_of(train, &obs, start);
+    let (mut models, mut report) = match single {
+        Some((m, r)) => (m.clone(), r.clone()),
+        None => {
+            let mut outcome = match start.mode {
+                InitMode::Flat | InitMode::Auto => flat_trained(inv, spec, &examples, control)?,
+                InitMode::Bootstrap => bootstrap(
+                    inv,
+                    &spec.topologies,
+                    &examples,
+                    spec.var_floor,
+                    &spec.prep,
+                    &spec.reest,
+                    3,
+                    spec.iterations,
+                    control,
+                )?,
+            };
+            let (Outcome::Done(_, r) | Outcome::Cancelled(_, r)) = &mut outcome;
+            r.init = start.note.clone();
+            r.notes.extend(start.notes.iter().cloned());
+            match outcome {
+                Outcome::Done(m, r) => (m, r),
+                Outcome::Cancelled(m, r) => {
+                    let tm = TrainedModels { name: name.to_string(), spec: spec.clone(), models: m, report: r };
+                    return Ok((tm, true, None));
+                }
+            }
         }
     };
+    let stage: SingleStage = (models.clone(), report.clone());
     // Components per model: the overrides, else the spec's count.
     let mut by_count: std::collections::BTreeMap<usize, Vec<String>> = std::collections::BTreeMap::new();
     for m in &models.models {
@@ -407,7 +446,8 @@ fn train_shaped(
                 models = m;
             }
             Outcome::Cancelled(_, _) => {
-                return Ok((TrainedModels { name: name.to_string(), spec: spec.clone(), models, report }, true))
+                let tm = TrainedModels { name: name.to_string(), spec: spec.clone(), models, report };
+                return Ok((tm, true, Some(stage)));
             }
         }
     }
@@ -442,7 +482,7 @@ fn train_shaped(
             train.len().min(spec.tuning_demos)
         ));
     }
-    Ok((tm, false))
+    Ok((tm, false, Some(stage)))
 }
 
 /// A flat start (HCompV) and the spec's embedded passes, ergodic states set
@@ -457,19 +497,29 @@ fn flat_trained(
     Ok(train_flat_start(inv, &spec.topologies, examples, &spec.prep, &flat, &spec.reest, spec.iterations, control)?)
 }
 
-/// A bootstrap where some trained models have few segments (a grasp whose
-/// contacts no unmasked pad sees rarely gets contact labels): those would keep
-/// the broad flat-start model, which then loses every alignment to the sharp
-/// bootstrapped ones and is deleted in recognition. They take instead the
-/// models of a flat-start embedded training over the same demonstrations;
-/// then all are refined together.
-fn bootstrap_with_fallback(
+/// Labels for a bootstrap where some trained models have few segments (a
+/// grasp whose contacts no unmasked pad sees rarely gets contact labels):
+/// those would keep the broad flat-start model, which then loses every
+/// alignment to the sharp bootstrapped ones and is deleted in recognition.
+/// They take instead the models of a flat-start embedded training over the
+/// same demonstrations; all are refined together, and a forced alignment of
+/// every demonstration with the models so trained gives the labels the run
+/// bootstraps from (a [`recipe::LabelSource::Realigned`] start). `None` when
+/// the start's labels cover every model (or the run was cancelled: the
+/// caller's own training then stops at once).
+fn realigned_start(
     inv: &crate::model::ClassInventory,
     spec: &TrainSpec,
     examples: &[Example<'_>],
     start: &recipe::Start,
     control: &Control<'_>,
-) -> Result<Outcome> {
+) -> Result<Option<recipe::Start>> {
+    use recipe::LabelSource;
+    if start.mode != InitMode::Bootstrap
+        || matches!(start.source, LabelSource::ReferenceOrTruth | LabelSource::Realigned | LabelSource::None)
+    {
+        return Ok(None);
+    }
     // Occurrences of each model in the transcriptions and among the segments:
     // a model labelled in less than half of the occurrences the labelled
     // share would give it (a grasp whose contacts the pads mostly miss) is
@@ -492,27 +542,22 @@ fn bootstrap_with_fallback(
         .filter(|(_, &(n, labelled))| n > 0 && (labelled as f64) < 0.5 * share * n as f64)
         .map(|(m, _)| m)
         .collect();
-    let boot = |embedded: usize| {
-        bootstrap(inv, &spec.topologies, examples, spec.var_floor, &spec.prep, &spec.reest, 3, embedded, control)
-    };
-    if uncovered.is_empty() || start.source == recipe::LabelSource::ReferenceOrTruth {
-        return Ok(boot(spec.iterations)?);
+    if uncovered.is_empty() {
+        return Ok(None);
     }
     let no_segments: Vec<Example<'_>> = examples.iter().map(|e| Example { segments: None, ..*e }).collect();
-    let fallback = match flat_trained(inv, spec, &no_segments, control)? {
-        Outcome::Done(m, _) => m,
-        cancelled @ Outcome::Cancelled(..) => return Ok(cancelled),
-    };
-    let mut set = match boot(0)? {
-        Outcome::Done(m, _) => m,
-        cancelled @ Outcome::Cancelled(..) => return Ok(cancelled),
-    };
+    let Outcome::Done(fallback, _) = flat_trained(inv, spec, &no_segments, control)? else { return Ok(None) };
+    let boot = bootstrap(inv, &spec.topologies, examples, spec.var_floor, &spec.prep, &spec.reest, 3, 0, control)?;
+    let Outcome::Done(mut set, _) = boot else { return Ok(None) };
     for name in &uncovered {
         if let (Some(i), Some(j)) = (set.index_of(name), fallback.index_of(name)) {
             set.models[i] = fallback.models[j].clone();
         }
     }
-    let outcome = train_embedded(&set, examples, &spec.prep, &spec.reest, spec.iterations, control)?;
+    let Outcome::Done(models, _) = train_embedded(&set, examples, &spec.prep, &spec.reest, spec.iterations, control)?
+    else {
+        return Ok(None);
+    };
     let names: Vec<String> = uncovered
         .iter()
         .map(|m| {
@@ -528,32 +573,17 @@ fn bootstrap_with_fallback(
         100.0 * share,
         if names.len() == 1 { "it starts" } else { "they start" }
     );
-    let Outcome::Done(models, _) = outcome else { return Ok(outcome) };
     // The flat-started models are broad and lose alignments to the sharp
     // bootstrapped ones; a forced alignment (HVite -a) of every demonstration
     // with all of them gives each model segments of its own, and a second
     // bootstrap from those (HInit, HRest again) makes them alike.
-    let aligned: Vec<Option<Vec<Segment>>> = examples
+    let made: Vec<Option<Vec<Segment>>> = examples
         .par_iter()
         .map(|e| force_align(&models, &spec.prep.apply(e.labels, inv), e.obs).ok().map(|d| d.segments))
         .collect();
-    let realigned: Vec<Example<'_>> =
-        examples.iter().zip(&aligned).map(|(e, s)| Example { segments: s.as_deref(), ..*e }).collect();
-    let mut outcome = bootstrap(
-        inv,
-        &spec.topologies,
-        &realigned,
-        spec.var_floor,
-        &spec.prep,
-        &spec.reest,
-        3,
-        spec.iterations,
-        control,
-    )?;
-    if let Outcome::Done(_, r) = &mut outcome {
-        r.notes.push(note);
-    }
-    Ok(outcome)
+    let mut notes = start.notes.clone();
+    notes.push(note);
+    Ok(Some(recipe::Start { mode: InitMode::Bootstrap, source: LabelSource::Realigned, made, note: start.note.clone(), notes }))
 }
 
 /// The grammar of a training run: the spec's when it has one (checked to name

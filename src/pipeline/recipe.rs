@@ -16,6 +16,7 @@
 //! The simulator's ground truth is never used here: a real recording has none.
 
 use crate::data::contacts::{reference_with_report, ContactParams};
+use crate::data::motion::{reference_from_motion, MotionParams};
 use crate::data::{Demonstration, FeatureSet, SensorMask, Session};
 use crate::model::Segment;
 
@@ -87,22 +88,31 @@ pub enum LabelSource {
     ReferenceOrTruth,
     /// The reference labels only.
     Reference,
-    /// Segments made from the tactile contacts, or the reference labels
-    /// where a demonstration has them.
+    /// Segments made from the tactile contacts (on gloves without contact
+    /// sensors from the hand's holds, [`crate::data::motion`]), or the
+    /// reference labels where a demonstration has them.
     Contacts,
+    /// Segments of a forced alignment (HVite -a) with models trained first:
+    /// made when the labels above miss some models (see
+    /// `pipeline::realigned_start`).
+    Realigned,
 }
 
 /// How a training run starts: the resolved mode, the segments per training
 /// demonstration, and a line saying what was chosen and why.
+#[derive(Debug, Clone)]
 pub struct Start {
     /// Flat or bootstrap.
     pub mode: InitMode,
     /// Where the segments come from.
     pub source: LabelSource,
-    /// Segments per training demonstration, for [`LabelSource::Contacts`].
+    /// Segments per training demonstration, for [`LabelSource::Contacts`]
+    /// and [`LabelSource::Realigned`].
     pub made: Vec<Option<Vec<Segment>>>,
     /// What was chosen and why.
     pub note: String,
+    /// Notes for the training report (what a realignment did).
+    pub notes: Vec<String>,
 }
 
 impl Start {
@@ -112,7 +122,7 @@ impl Start {
             LabelSource::None => None,
             LabelSource::ReferenceOrTruth => super::aligned_segments(d),
             LabelSource::Reference => d.reference.as_deref(),
-            LabelSource::Contacts => self.made.get(k).and_then(|s| s.as_deref()),
+            LabelSource::Contacts | LabelSource::Realigned => self.made.get(k).and_then(|s| s.as_deref()),
         }
     }
 }
@@ -124,7 +134,7 @@ const MIN_LABELLED_SHARE: f64 = 0.5;
 /// A bootstrap from labels of mixed origin needs segments for at least this
 /// share of the training demonstrations (and two of them): the rest take part
 /// in the embedded passes, and models the labels miss (a grasp no contact
-/// sensor sees) start from a flat-start training (`bootstrap_with_fallback`).
+/// sensor sees) start from a flat-start training (`pipeline::realigned_start`).
 /// On the simulated fingertip glove with a gappy driver, contacts labelled 12
 /// of 30 training recordings (the adduction grasp touches no fingertip): at
 /// the old rule (half) the whole set started flat.
@@ -133,7 +143,7 @@ const MIN_MIXED_SHARE: f64 = 0.25;
 /// Resolves the spec's initialisation for these training demonstrations.
 pub fn resolve_start(session: &Session, train: &[&Demonstration], spec: &TrainSpec) -> Start {
     let n = train.len().max(1);
-    let flat = |note: String| Start { mode: InitMode::Flat, source: LabelSource::None, made: Vec::new(), note };
+    let flat = |note: String| Start { mode: InitMode::Flat, source: LabelSource::None, made: Vec::new(), note, notes: Vec::new() };
     match spec.init {
         InitMode::Flat => flat("flat start from transcriptions".into()),
         InitMode::Bootstrap => Start {
@@ -141,6 +151,7 @@ pub fn resolve_start(session: &Session, train: &[&Demonstration], spec: &TrainSp
             source: LabelSource::ReferenceOrTruth,
             made: Vec::new(),
             note: "bootstrap from the time-aligned labels (HInit, HRest), then embedded Baum-Welch".into(),
+            notes: Vec::new(),
         },
         InitMode::Auto => {
             let with_ref = train.iter().filter(|d| d.reference.is_some()).count();
@@ -154,21 +165,29 @@ pub fn resolve_start(session: &Session, train: &[&Demonstration], spec: &TrainSp
                          (HInit, HRest), then embedded Baum-Welch",
                         train.len()
                     ),
+                    notes: Vec::new(),
                 };
             }
             let mask = spec.mask.as_ref().unwrap_or(&session.mask);
             let params = ContactParams::default();
             let mut why_not: std::collections::BTreeMap<String, usize> = std::collections::BTreeMap::new();
-            let made: Vec<Option<Vec<Segment>>> = if session.profile.pad_channels().is_empty() {
-                train.iter().map(|d| d.reference.clone()).collect()
-            } else {
-                train
-                    .iter()
-                    .map(|d| {
-                        if let Some(r) = &d.reference {
-                            return Some(r.clone());
-                        }
-                        let labels = reference_with_report(
+            let has_pads = !session.profile.pad_channels().is_empty();
+            let motion = MotionParams::default();
+            // Per demonstration: its reference labels; else, on a glove with
+            // contact sensors, its contacts; on a glove without, the hand's
+            // holds ([`crate::data::motion`]). With contact sensors the holds
+            // could also fill in grasps the contacts missed (an adduction grip
+            // touches no fingertip), but on the thesis corpus they labelled
+            // those worse than the realignment from a flat start does
+            // (`pipeline::realigned_start`; 85.4 % against 94.9 %).
+            let made: Vec<Option<Vec<Segment>>> = train
+                .iter()
+                .map(|d| {
+                    if let Some(r) = &d.reference {
+                        return Some(r.clone());
+                    }
+                    let labels = if has_pads {
+                        reference_with_report(
                             &d.raw,
                             &d.timestamps,
                             &d.transcription,
@@ -176,14 +195,32 @@ pub fn resolve_start(session: &Session, train: &[&Demonstration], spec: &TrainSp
                             mask,
                             &session.inventory,
                             &params,
-                        );
-                        if let Err(e) = &labels.segments {
-                            *why_not.entry(e.to_string()).or_default() += 1;
+                        )
+                        .segments
+                        .map_err(|e| e.to_string())
+                    } else {
+                        reference_from_motion(
+                            &d.raw,
+                            &d.timestamps,
+                            &d.transcription,
+                            &session.profile,
+                            mask,
+                            &session.inventory,
+                            &[],
+                            &motion,
+                            &params,
+                        )
+                        .map_err(|e| e.to_string())
+                    };
+                    match labels {
+                        Ok(s) => Some(s),
+                        Err(e) => {
+                            *why_not.entry(e).or_default() += 1;
+                            None
                         }
-                        labels.segments.ok()
-                    })
-                    .collect()
-            };
+                    }
+                })
+                .collect();
             let labelled = made.iter().filter(|s| s.is_some()).count() - with_ref;
             let reasons = if why_not.is_empty() {
                 String::new()
@@ -200,26 +237,23 @@ pub fn resolve_start(session: &Session, train: &[&Demonstration], spec: &TrainSp
                 } else {
                     format!("and the reference labels of {with_ref}")
                 };
+                let from = if has_pads { "the tactile contacts" } else { "the hand's still postures (holds)" };
                 Start {
                     mode: InitMode::Bootstrap,
                     source: LabelSource::Contacts,
                     made,
                     note: format!(
-                        "bootstrap from segments made from the tactile contacts of {labelled} of {} training \
-                         demonstrations{reasons} ({refs}; HInit, HRest), then embedded Baum-Welch",
+                        "bootstrap from segments made from {from} of {labelled} of {} training demonstrations{reasons} \
+                         ({refs}; HInit, HRest), then embedded Baum-Welch",
                         train.len()
                     ),
+                    notes: Vec::new(),
                 }
-            } else if session.profile.pad_channels().is_empty() {
-                flat(format!(
-                    "flat start from transcriptions: {with_ref} of {} training demonstrations have reference labels \
-                     and the glove has no tactile channels to make them from",
-                    train.len()
-                ))
             } else {
+                let what = if has_pads { "contacts and holds" } else { "the hand's holds (no contact sensors)" };
                 flat(format!(
                     "flat start from transcriptions: {with_ref} of {} training demonstrations have reference labels \
-                     and contacts labelled only {labelled}{reasons}",
+                     and {what} labelled only {labelled}{reasons}",
                     train.len()
                 ))
             }

@@ -12,7 +12,7 @@
 use anyhow::Result;
 use serde::{Deserialize, Serialize};
 
-use super::{score, train, tune_insertion_penalty, TrainSpec};
+use super::{score, train_shaped, tune_insertion_penalty, SingleStage, TrainSpec};
 use crate::data::{Demonstration, Session};
 use crate::model::train::Control;
 use crate::model::Topology;
@@ -73,6 +73,10 @@ fn with_shape(spec: &TrainSpec, shape: Shape) -> TrainSpec {
 /// every candidate's held-out result. Returns the spec unchanged, with a
 /// note, when the split is too small to hold some of it out or no candidate
 /// trains.
+///
+/// The component counts of one number of states share the single-Gaussian
+/// training ([`SingleStage`]: the same models a run of their own would make
+/// before its mixture split) and differ only in the mixture passes.
 pub fn choose(
     session: &Session,
     demos: &[&Demonstration],
@@ -98,26 +102,28 @@ pub fn choose(
     let held: Vec<&Demonstration> = held.into_iter().map(|(_, d)| d).collect();
     let fit: Vec<&Demonstration> = fit.into_iter().map(|(_, d)| d).collect();
 
-    let mut shapes = Vec::new();
-    for &states in &search.states {
-        for &mixtures in &search.mixtures {
-            shapes.push(Shape { states, mixtures });
-        }
-    }
     // (shape, held-out accuracy, penalty there)
     let mut results: Vec<(Shape, f64, f64)> = Vec::new();
     let mut failed = Vec::new();
-    for &shape in &shapes {
-        let mut candidate = with_shape(&base, shape);
-        candidate.tune_penalty = false;
-        match train(session, &fit, &candidate, "shape-candidate", control) {
-            Ok((_, true)) => anyhow::bail!("training was cancelled while choosing the models' shape"),
-            Ok((mut tm, false)) => {
-                tm.spec.tuning_demos = usize::MAX;
-                let (penalty, acc) = tune_insertion_penalty(session, &tm, &held)?;
-                results.push((shape, acc, penalty));
+    for &states in &search.states {
+        let mut single: Option<SingleStage> = None;
+        for &mixtures in &search.mixtures {
+            let shape = Shape { states, mixtures };
+            let mut candidate = with_shape(&base, shape);
+            candidate.tune_penalty = false;
+            match train_shaped(session, &fit, &candidate, "shape-candidate", control, single.as_ref())
+            {
+                Ok((_, true, _)) => anyhow::bail!("training was cancelled while choosing the models' shape"),
+                Ok((mut tm, false, stage)) => {
+                    if single.is_none() {
+                        single = stage;
+                    }
+                    tm.spec.tuning_demos = usize::MAX;
+                    let (penalty, acc) = tune_insertion_penalty(session, &tm, &held)?;
+                    results.push((shape, acc, penalty));
+                }
+                Err(e) => failed.push(format!("{}x{} ({e:#})", shape.states, shape.mixtures)),
             }
-            Err(e) => failed.push(format!("{}x{} ({e:#})", shape.states, shape.mixtures)),
         }
     }
     // The best held-out accuracy; on a tie the earlier candidate (fewer
