@@ -124,10 +124,19 @@ impl TranscriptionPrep {
 
     /// Applies the preparation to one transcription. Labels missing from the
     /// inventory are left as they are.
+    ///
+    /// A transcription without any release that ends on a grasp is a task of
+    /// reach and hold: the hand holds the last object until the recording
+    /// stops, so nothing is added after that grasp (a garbage and silence
+    /// there would teach the silence model the held posture, and recognition
+    /// then ends every hold early on silence). Write the silence into the
+    /// transcription where the hand does return to rest.
     pub fn apply(&self, labels: &[String], inv: &ClassInventory) -> Vec<String> {
         let garbage = inv.first_with_role(ClassRole::Garbage);
         let silence = inv.first_with_role(ClassRole::Silence);
         let role = |l: &str| inv.role_of(l);
+        let holds_to_end = !labels.iter().any(|l| role(l) == Some(ClassRole::Release))
+            && labels.last().is_some_and(|l| role(l) == Some(ClassRole::Grasp));
         let mut out: Vec<String> = Vec::with_capacity(labels.len() + 6);
         for (i, l) in labels.iter().enumerate() {
             if let (true, Some(g)) = (self.garbage_between_pairs, garbage) {
@@ -152,7 +161,7 @@ impl TranscriptionPrep {
                     .iter()
                     .rposition(|l| role(l) == Some(ClassRole::Release))
                     .or_else(|| out.iter().rposition(|l| role(l) == Some(ClassRole::Grasp)));
-                if let Some(last) = last_pair {
+                if let Some(last) = last_pair.filter(|_| !holds_to_end) {
                     if out.get(last + 1).map(String::as_str) != Some(g) {
                         out.insert(last + 1, g.to_string());
                     }
@@ -163,7 +172,7 @@ impl TranscriptionPrep {
             if out.first().map(String::as_str) != Some(s) {
                 out.insert(0, s.to_string());
             }
-            if out.last().map(String::as_str) != Some(s) {
+            if out.last().map(String::as_str) != Some(s) && !holds_to_end {
                 out.push(s.to_string());
             }
         }
@@ -1202,6 +1211,13 @@ mod tests {
         let l: Vec<String> = ["PoS", "RLS", "Tip", "RLS"].iter().map(|s| s.to_string()).collect();
         let p = TranscriptionPrep::default().apply(&l, &inv);
         assert_eq!(p, ["SIL", "PoS", "RLS", "GARBAGE", "Tip", "RLS", "SIL"]);
+        // Reach and hold (no release): nothing after the last grasp, which
+        // is held until the recording stops; a written end silence stays.
+        let all = TranscriptionPrep { garbage_at_ends: true, ..TranscriptionPrep::default() };
+        let hold: Vec<String> = ["PoS", "Tip"].iter().map(|s| s.to_string()).collect();
+        assert_eq!(all.apply(&hold, &inv), ["SIL", "GARBAGE", "PoS", "GARBAGE", "Tip"]);
+        let rest: Vec<String> = ["PoS", "SIL"].iter().map(|s| s.to_string()).collect();
+        assert_eq!(all.apply(&rest, &inv), ["SIL", "GARBAGE", "PoS", "GARBAGE", "SIL"]);
     }
 
     #[test]

@@ -463,11 +463,15 @@ fn train_shaped(
     if let Some(t) = &spec.transform {
         report.notes.push(t.note());
     }
-    if spec.snap_to_contacts && !session.profile.pad_channels().is_empty() {
+    if spec.snap_to_contacts {
+        let (onset, late) = if session.profile.pad_channels().is_empty() {
+            ("the onset of the hand's hold (its posture coming to rest)", snap::MAX_LATE_HOLD_S)
+        } else {
+            ("the contact onset", snap::MAX_LATE_S)
+        };
         report.notes.push(format!(
-            "a recognised grasp starts at the contact onset inside it or up to {:.0} ms before it, where the \
-             contact sensors show one",
-            snap::MAX_LATE_S * 1000.0
+            "a recognised grasp starts at {onset} inside it or up to {:.0} ms before it, where the sensors show one",
+            late * 1000.0
         ));
     }
     let mut tm = TrainedModels { name: name.to_string(), spec: spec.clone(), models, report };
@@ -592,7 +596,7 @@ fn realigned_start(
 pub fn task_grammar(session: &Session, train: &[&Demonstration], spec: &TrainSpec) -> Result<(String, Option<String>)> {
     let inv = &session.inventory;
     let prepared: Vec<Vec<String>> = train.iter().map(|d| spec.prep.apply(&d.transcription, inv)).collect();
-    let mut trained = task::TrainedClasses::from_labels(inv, prepared.iter().flatten());
+    let mut trained = task::TrainedClasses::from_transcriptions(inv, &prepared);
     if let Some(classes) = &spec.classes {
         trained.restrict(classes)?;
     }

@@ -16,7 +16,6 @@
 //! The simulator's ground truth is never used here: a real recording has none.
 
 use crate::data::contacts::{reference_with_report, ContactParams};
-use crate::data::motion::{reference_from_motion, MotionParams};
 use crate::data::{Demonstration, FeatureSet, SensorMask, Session};
 use crate::model::Segment;
 
@@ -88,9 +87,8 @@ pub enum LabelSource {
     ReferenceOrTruth,
     /// The reference labels only.
     Reference,
-    /// Segments made from the tactile contacts (on gloves without contact
-    /// sensors from the hand's holds, [`crate::data::motion`]), or the
-    /// reference labels where a demonstration has them.
+    /// Segments made from the tactile contacts, or the reference labels
+    /// where a demonstration has them.
     Contacts,
     /// Segments of a forced alignment (HVite -a) with models trained first:
     /// made when the labels above miss some models (see
@@ -172,46 +170,35 @@ pub fn resolve_start(session: &Session, train: &[&Demonstration], spec: &TrainSp
             let params = ContactParams::default();
             let mut why_not: std::collections::BTreeMap<String, usize> = std::collections::BTreeMap::new();
             let has_pads = !session.profile.pad_channels().is_empty();
-            let motion = MotionParams::default();
-            // Per demonstration: its reference labels; else, on a glove with
-            // contact sensors, its contacts; on a glove without, the hand's
-            // holds ([`crate::data::motion`]). With contact sensors the holds
-            // could also fill in grasps the contacts missed (an adduction grip
-            // touches no fingertip), but on the thesis corpus they labelled
-            // those worse than the realignment from a flat start does
-            // (`pipeline::realigned_start`; 85.4 % against 94.9 %).
+            // Per demonstration: its reference labels; else its contacts.
+            // The hand's holds ([`crate::data::motion`]) could label grasps
+            // on a glove without contact sensors, or those the contacts
+            // missed, but measured they did worse than the flat start and
+            // the realignment: on the bend-sensor glove's new users 85.0 %
+            // against 91.7 % (holds cover the still posture only, and the
+            // closing motion is what tells grasps apart across hands), on
+            // the thesis corpus 85.4 % against 94.9 %. They place grasp
+            // starts after recognition instead ([`super::snap`]).
             let made: Vec<Option<Vec<Segment>>> = train
                 .iter()
                 .map(|d| {
                     if let Some(r) = &d.reference {
                         return Some(r.clone());
                     }
-                    let labels = if has_pads {
-                        reference_with_report(
-                            &d.raw,
-                            &d.timestamps,
-                            &d.transcription,
-                            &session.profile,
-                            mask,
-                            &session.inventory,
-                            &params,
-                        )
-                        .segments
-                        .map_err(|e| e.to_string())
-                    } else {
-                        reference_from_motion(
-                            &d.raw,
-                            &d.timestamps,
-                            &d.transcription,
-                            &session.profile,
-                            mask,
-                            &session.inventory,
-                            &[],
-                            &motion,
-                            &params,
-                        )
-                        .map_err(|e| e.to_string())
-                    };
+                    if !has_pads {
+                        return None;
+                    }
+                    let labels = reference_with_report(
+                        &d.raw,
+                        &d.timestamps,
+                        &d.transcription,
+                        &session.profile,
+                        mask,
+                        &session.inventory,
+                        &params,
+                    )
+                    .segments
+                    .map_err(|e| e.to_string());
                     match labels {
                         Ok(s) => Some(s),
                         Err(e) => {
@@ -237,23 +224,27 @@ pub fn resolve_start(session: &Session, train: &[&Demonstration], spec: &TrainSp
                 } else {
                     format!("and the reference labels of {with_ref}")
                 };
-                let from = if has_pads { "the tactile contacts" } else { "the hand's still postures (holds)" };
                 Start {
                     mode: InitMode::Bootstrap,
                     source: LabelSource::Contacts,
                     made,
                     note: format!(
-                        "bootstrap from segments made from {from} of {labelled} of {} training demonstrations{reasons} \
-                         ({refs}; HInit, HRest), then embedded Baum-Welch",
+                        "bootstrap from segments made from the tactile contacts of {labelled} of {} training \
+                         demonstrations{reasons} ({refs}; HInit, HRest), then embedded Baum-Welch",
                         train.len()
                     ),
                     notes: Vec::new(),
                 }
-            } else {
-                let what = if has_pads { "contacts and holds" } else { "the hand's holds (no contact sensors)" };
+            } else if !has_pads {
                 flat(format!(
                     "flat start from transcriptions: {with_ref} of {} training demonstrations have reference labels \
-                     and {what} labelled only {labelled}{reasons}",
+                     and the glove has no tactile channels to make them from",
+                    train.len()
+                ))
+            } else {
+                flat(format!(
+                    "flat start from transcriptions: {with_ref} of {} training demonstrations have reference labels \
+                     and contacts labelled only {labelled}{reasons}",
                     train.len()
                 ))
             }

@@ -32,6 +32,13 @@ pub struct TrainedClasses {
     /// grasp's "release" swallow the rest and the next grasp (on a simulated
     /// fingertip glove, 3 of 48 grasps).
     pub garbage_in_hold: bool,
+    /// Whether silence follows a grasp (directly or after garbage) in a
+    /// transcription without a release. Only then may a recording end on
+    /// silence after its last grasp: a hand holding an object until the
+    /// recording stops is as still as a hand at rest, and an untrained
+    /// grasp-then-silence path took the holds of a bend-sensor glove's
+    /// per-grasp recordings (grasp starts a median 0.5 s early).
+    pub silence_after_grasp: bool,
 }
 
 impl TrainedClasses {
@@ -46,6 +53,13 @@ impl TrainedClasses {
                 && role(w[1]) == Some(ClassRole::Garbage)
                 && role(w[2]) == Some(ClassRole::Release)
         });
+        let silence_after_grasp = seq.windows(2).any(|w| {
+            role(w[0]) == Some(ClassRole::Grasp) && role(w[1]) == Some(ClassRole::Silence)
+        }) || seq.windows(3).any(|w| {
+            role(w[0]) == Some(ClassRole::Grasp)
+                && role(w[1]) == Some(ClassRole::Garbage)
+                && role(w[2]) == Some(ClassRole::Silence)
+        });
         let of = |role: ClassRole| -> Vec<String> {
             inv.classes
                 .iter()
@@ -59,7 +73,19 @@ impl TrainedClasses {
             garbage: of(ClassRole::Garbage),
             silence: of(ClassRole::Silence),
             garbage_in_hold,
+            silence_after_grasp,
         }
+    }
+
+    /// [`Self::from_labels`] over whole transcriptions: the classes of all of
+    /// them, and what follows a grasp read within each (the end of one
+    /// recording is not followed by the start of the next).
+    pub fn from_transcriptions(inv: &ClassInventory, transcriptions: &[Vec<String>]) -> Self {
+        let mut t = Self::from_labels(inv, transcriptions.iter().flatten());
+        let each: Vec<Self> = transcriptions.iter().map(|tr| Self::from_labels(inv, tr)).collect();
+        t.garbage_in_hold = each.iter().any(|e| e.garbage_in_hold);
+        t.silence_after_grasp = each.iter().any(|e| e.silence_after_grasp);
+        t
     }
 
     /// Keeps only the grasps named in `classes` (all of which must be trained).
@@ -106,7 +132,10 @@ impl TrainedClasses {
         // Garbage in the hold only where the transcriptions have it (and
         // always after a grasp without a release: the next reach).
         let hold = if self.garbage_in_hold || self.releases.is_empty() { opt(&self.garbage) } else { String::new() };
-        let body = format!("{}GRASP {}{}{}", opt(&filler), hold, release, opt(&filler));
+        // After a grasp without a release, silence only where the
+        // transcriptions have it (the garbage of `hold` is the next reach).
+        let after = if self.releases.is_empty() && !self.silence_after_grasp { String::new() } else { opt(&filler) };
+        let body = format!("{}GRASP {}{}{}", opt(&filler), hold, release, after);
         Ok(format!("GRASP = ({})\n({})*\n", alt(&self.grasps), body.trim_end()))
     }
 }
@@ -179,6 +208,22 @@ mod tests {
         let g = Grammar::parse(&text, &names).expect("parses");
         let models: BTreeSet<String> = g.main.models().into_iter().collect();
         assert_eq!(models, t.models());
+    }
+
+    #[test]
+    fn a_task_without_release_ends_on_silence_only_where_its_transcriptions_do() {
+        let inv = ClassInventory::kamakura();
+        // One file per grasp: the hold runs to the end of the recording. Read
+        // flat, "Tip" would seem followed by the next file's "SIL".
+        let per_grasp = vec![labels(&["SIL", "GARBAGE", "Tip"]), labels(&["SIL", "GARBAGE", "PoS"])];
+        let t = TrainedClasses::from_transcriptions(&inv, &per_grasp);
+        assert!(!t.silence_after_grasp);
+        assert!(TrainedClasses::from_labels(&inv, per_grasp.iter().flatten()).silence_after_grasp);
+        let text = t.grammar().expect("grammar");
+        assert!(text.contains("GRASP [GARBAGE])"), "{text}");
+        let ended = TrainedClasses::from_transcriptions(&inv, &[labels(&["SIL", "GARBAGE", "Tip", "GARBAGE", "SIL"])]);
+        assert!(ended.silence_after_grasp);
+        assert!(ended.grammar().expect("grammar").contains("GRASP [GARBAGE] [GARBAGE | SIL]"));
     }
 
     #[test]
