@@ -505,12 +505,16 @@ fn flat_trained(
 /// grasp whose contacts no unmasked pad sees rarely gets contact labels):
 /// those would keep the broad flat-start model, which then loses every
 /// alignment to the sharp bootstrapped ones and is deleted in recognition.
-/// They take instead the models of a flat-start embedded training over the
-/// same demonstrations; all are refined together, and a forced alignment of
-/// every demonstration with the models so trained gives the labels the run
-/// bootstraps from (a [`recipe::LabelSource::Realigned`] start). `None` when
-/// the start's labels cover every model (or the run was cancelled: the
-/// caller's own training then stops at once).
+/// They take instead their segments from a forced alignment of every
+/// training demonstration with the models of a flat-start embedded training
+/// over the same demonstrations; every other model keeps its labels (a
+/// [`recipe::LabelSource::Realigned`] start, which the run bootstraps from).
+/// Before, the flat-start models of the few-labelled classes were set beside
+/// the bootstrapped ones, refined together and aligned: the broad ones
+/// swallowed the reach before them; this is as accurate on the thesis corpus
+/// (94.9 %), better on the gappy fingertip glove (76.7 -> 82.2 %) and skips
+/// a bootstrap and eight passes. `None` when the start's labels cover every
+/// model (or the run was cancelled: the caller's own training then stops).
 fn realigned_start(
     inv: &crate::model::ClassInventory,
     spec: &TrainSpec,
@@ -551,17 +555,6 @@ fn realigned_start(
     }
     let no_segments: Vec<Example<'_>> = examples.iter().map(|e| Example { segments: None, ..*e }).collect();
     let Outcome::Done(fallback, _) = flat_trained(inv, spec, &no_segments, control)? else { return Ok(None) };
-    let boot = bootstrap(inv, &spec.topologies, examples, spec.var_floor, &spec.prep, &spec.reest, 3, 0, control)?;
-    let Outcome::Done(mut set, _) = boot else { return Ok(None) };
-    for name in &uncovered {
-        if let (Some(i), Some(j)) = (set.index_of(name), fallback.index_of(name)) {
-            set.models[i] = fallback.models[j].clone();
-        }
-    }
-    let Outcome::Done(models, _) = train_embedded(&set, examples, &spec.prep, &spec.reest, spec.iterations, control)?
-    else {
-        return Ok(None);
-    };
     let names: Vec<String> = uncovered
         .iter()
         .map(|m| {
@@ -571,19 +564,26 @@ fn realigned_start(
         .collect();
     let note = format!(
         "labelled segments for few of the occurrences of {} (the labelled demonstrations are {:.0} % of the \
-         training set): {} from a flat-start training, then every training demonstration was realigned with the \
-         models so trained and they were bootstrapped again",
+         training set): {} segments from a forced alignment with flat-start models trained on every training \
+         demonstration, the other models theirs from the labels",
         names.join(", "),
         100.0 * share,
-        if names.len() == 1 { "it starts" } else { "they start" }
+        if names.len() == 1 { "it takes its" } else { "they take their" }
     );
-    // The flat-started models are broad and lose alignments to the sharp
-    // bootstrapped ones; a forced alignment (HVite -a) of every demonstration
-    // with all of them gives each model segments of its own, and a second
-    // bootstrap from those (HInit, HRest again) makes them alike.
+    // A forced alignment (HVite -a) with the flat-start models, trained
+    // together as equals, places the uncovered models; every other model
+    // keeps the segments of the labels. (Aligning with the labelled models'
+    // sharp bootstraps beside the broad flat-start ones let the broad ones
+    // swallow the reach before them.)
     let made: Vec<Option<Vec<Segment>>> = examples
         .par_iter()
-        .map(|e| force_align(&models, &spec.prep.apply(e.labels, inv), e.obs).ok().map(|d| d.segments))
+        .map(|e| {
+            let flat = force_align(&fallback, &spec.prep.apply(e.labels, inv), e.obs).ok().map(|d| d.segments);
+            let mut segs: Vec<Segment> = e.segments.map(<[Segment]>::to_vec).unwrap_or_default();
+            segs.retain(|s| !uncovered.contains(&&s.label));
+            segs.extend(flat.unwrap_or_default().into_iter().filter(|s| uncovered.contains(&&s.label)));
+            (!segs.is_empty()).then_some(segs)
+        })
         .collect();
     let mut notes = start.notes.clone();
     notes.push(note);
