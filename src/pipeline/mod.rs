@@ -780,3 +780,35 @@ pub fn score_against(
     cfg.frame_ms = session.profile.frame_rate_hz.recip() * 1000.0;
     evaluate(&utts, &cfg, &session.inventory)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::{simulate_session, CorpusConfig};
+
+    /// The shape search trains the single-Gaussian stage once per state
+    /// count and starts each component count's mixture passes from it: the
+    /// models must be those of a run of their own.
+    #[test]
+    fn a_shared_single_gaussian_stage_gives_the_models_of_a_run_of_its_own() {
+        let cfg = CorpusConfig { demos_per_user: 4, train_per_user: 3, ..CorpusConfig::small(7) };
+        let s = simulate_session(&cfg, "shared").expect("simulates");
+        let train = s.train_demos();
+        let mut spec = TrainSpec::thesis();
+        spec.topologies = TopologyConfig::with_states(3);
+        spec.iterations = 2;
+        spec.mixture_iterations = 1;
+        spec.tune_penalty = false;
+        spec.grammar = String::new();
+        spec.mixtures = 2;
+        let control = Control::default();
+        let (own, _, _) = train_shaped(&s, &train, &spec, "own", &control, None).expect("trains");
+        let single = TrainSpec { mixtures: 1, ..spec.clone() };
+        let (_, _, stage) = train_shaped(&s, &train, &single, "single", &control, None).expect("trains");
+        let stage = stage.expect("the single-Gaussian stage");
+        let (shared, _, _) = train_shaped(&s, &train, &spec, "shared", &control, Some(&stage)).expect("trains");
+        assert!(own.models.models.iter().all(|m| m.states.iter().all(|st| st.len() == 2)));
+        assert_eq!(own.models, shared.models);
+        assert_eq!(own.report.iterations.len(), shared.report.iterations.len());
+    }
+}
