@@ -20,6 +20,7 @@ pub mod profile;
 pub mod repair;
 pub mod session;
 pub mod store;
+pub mod stream_features;
 pub mod taxonomies;
 pub mod timing;
 

@@ -7,6 +7,7 @@
 
 pub mod adapt;
 pub mod baseline;
+pub mod online;
 pub mod recipe;
 pub mod shape;
 pub mod snap;
