@@ -13,6 +13,7 @@ pub mod experiment_cmd;
 pub mod htk;
 pub mod import_export;
 pub mod info_cmd;
+pub mod live_cmd;
 pub mod mask_cmd;
 pub mod progress;
 pub mod sample_cmd;
@@ -127,6 +128,10 @@ pub enum Command {
     Export(import_export::ExportArgs),
     /// Show what a session holds: users, demonstrations, model sets, recognition runs.
     Info(info_cmd::InfoArgs),
+    /// Publish a demonstration as a live glove stream (Lab Streaming Layer).
+    Stream(live_cmd::StreamArgs),
+    /// Record a live glove stream (LSL) into a session, recognising online.
+    Record(live_cmd::RecordArgs),
 }
 
 /// Runs a parsed command line.
@@ -149,6 +154,8 @@ pub fn run(cli: Cli, mem: &dyn MemoryProbe) -> Result<()> {
         Some(Command::Calibrate(a)) => calibrate_cmd::run(&a),
         Some(Command::Export(a)) => import_export::run_export(&a),
         Some(Command::Info(a)) => info_cmd::run(&a),
+        Some(Command::Stream(a)) => live_cmd::stream(&a),
+        Some(Command::Record(a)) => live_cmd::record(&a),
         Some(Command::App(a)) => {
             if let Some(t) = a.at {
                 checks::finite("--at", t)?;

@@ -522,7 +522,7 @@ fn sets_for(
 }
 
 /// Segments as `LABEL[start-end]` in recorded seconds from the first frame.
-fn hyp_text(d: &Decoded, ts: &[f64], nominal: f64) -> String {
+pub(crate) fn hyp_text(d: &Decoded, ts: &[f64], nominal: f64) -> String {
     d.segments
         .iter()
         .map(|s| {

@@ -200,12 +200,17 @@ impl Lsl {
     /// Loads liblsl from the first of [`candidates`] that loads.
     pub fn load() -> LslResult<Self> {
         let mut tried = Vec::new();
-        for (path, from) in candidates() {
+        let all = candidates();
+        let no_pylsl = !all.iter().any(|(_, from)| from.starts_with("pylsl"));
+        for (path, from) in all {
             match Self::load_from(&path) {
                 Ok(l) => return Ok(l),
                 Err(LslError::NotFound { tried: why }) => tried.push(format!("{} ({from}: {why})", path.display())),
                 Err(e) => return Err(e),
             }
+        }
+        if no_pylsl {
+            tried.push("an installed pylsl (python3 could not import it; no site-packages/pylsl folder)".to_string());
         }
         Err(LslError::NotFound { tried: tried.join("; ") })
     }
@@ -251,6 +256,7 @@ impl Lsl {
                 _lib: lib,
             }
         };
+        quiet_logging(&api._lib);
         Ok(Self { api: Arc::new(api), path: path.to_path_buf() })
     }
 
@@ -313,6 +319,31 @@ impl Lsl {
         }
         buf.truncate(n as usize);
         Ok(buf.into_iter().filter(|h| !h.is_null()).map(|h| StreamInfo { lsl: self.clone(), h }).collect())
+    }
+}
+
+/// liblsl logs its connections at INFO level to stderr, and a closed outlet
+/// as an error ("transmission broke off; re-connecting") that grasplab
+/// reports in its own words. Unless the user configures liblsl (`LSLAPICFG`,
+/// an `lsl_api.cfg` where liblsl looks for one) or asks for its log
+/// (`GRASPLAB_LSL_LOG`), only its fatal messages are shown. liblsl reads
+/// this before its first use, which is why it is set at load time.
+fn quiet_logging(lib: &libloading::Library) {
+    let home = std::env::var_os("HOME").map(PathBuf::from).unwrap_or_default();
+    let configured = std::env::var_os("LSLAPICFG").is_some()
+        || std::env::var_os("GRASPLAB_LSL_LOG").is_some()
+        || [PathBuf::from("lsl_api.cfg"), home.join("lsl_api/lsl_api.cfg"), PathBuf::from("/etc/lsl_api/lsl_api.cfg")]
+            .iter()
+            .any(|p| p.exists());
+    if configured {
+        return;
+    }
+    // SAFETY: liblsl's `void lsl_set_config_content(const char *)`; an older
+    // liblsl without it just keeps its default logging.
+    unsafe {
+        if let Ok(f) = lib.get::<unsafe extern "C" fn(*const c_char)>(b"lsl_set_config_content\0") {
+            f(c"[log]\nlevel = -3\n".as_ptr());
+        }
     }
 }
 

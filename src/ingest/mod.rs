@@ -7,6 +7,7 @@
 pub mod calibrate;
 pub mod csv;
 pub mod htk_export;
+pub mod live;
 pub mod lsl;
 pub mod manifest;
 pub mod tiers;
