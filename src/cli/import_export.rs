@@ -47,6 +47,38 @@ pub enum ImportCommand {
     Tiers(ImportTiersArgs),
     /// A model set kept in a recovery file (after a failed save) back into a session.
     ModelSet(ImportModelSetArgs),
+    /// An XDF file (LabRecorder's LSL recordings): each glove stream as a new demonstration.
+    Xdf(ImportXdfArgs),
+}
+
+/// `grasplab import xdf`: the glove streams of an XDF file as new
+/// demonstrations, their channels matched to the session's device profile
+/// by label (in order when the stream does not label them), their
+/// timestamps synchronised with the file's clock offsets. Streams that do
+/// not fit (markers, other devices) are skipped with a note.
+#[derive(Debug, Clone, Args)]
+pub struct ImportXdfArgs {
+    /// The XDF file.
+    #[arg(value_name = "FILE.xdf")]
+    pub file: PathBuf,
+    /// The session folder.
+    #[arg(long, value_name = "DIR")]
+    pub session: PathBuf,
+    /// The user who performed (added when the session does not know them).
+    #[arg(long, value_name = "U")]
+    pub user: String,
+    /// The grasps performed, in order; each is followed by the release class.
+    #[arg(long = "label", value_name = "GRASP", value_delimiter = ',')]
+    pub labels: Vec<String>,
+    /// Import only this stream (by name; repeatable). Default: every stream that fits.
+    #[arg(long = "stream", value_name = "NAME")]
+    pub streams: Vec<String>,
+    /// The demonstration's id (one stream). Default: the file's name.
+    #[arg(long)]
+    pub id: Option<String>,
+    /// Which split the new demonstrations join.
+    #[arg(long, value_enum, default_value = "none")]
+    pub split: SplitArg,
 }
 
 /// `grasplab import model-set`: puts a model set written to a recovery file
@@ -351,6 +383,7 @@ pub fn run_import(a: &ImportArgs) -> Result<()> {
         ImportCommand::Csv(a) => import_csv(a),
         ImportCommand::Tiers(a) => import_tiers(a),
         ImportCommand::ModelSet(a) => import_model_set(a),
+        ImportCommand::Xdf(a) => import_xdf(a),
     }
 }
 
@@ -605,5 +638,38 @@ pub fn import_model_set(a: &ImportModelSetArgs) -> Result<()> {
     }
     store.put_model_set(&record)?;
     println!("put model set {:?} from {file} into {}", record.name, show(&a.session));
+    Ok(())
+}
+
+/// Runs `import xdf`: all or nothing, like `import csv`.
+fn import_xdf(a: &ImportXdfArgs) -> Result<()> {
+    if a.user.trim().is_empty() {
+        bail!("--user must name someone");
+    }
+    if !store::holds_session(&a.session) {
+        bail!("{} holds no session: create one first (grasplab simulate, import csv --new-session)", show(&a.session));
+    }
+    let bytes = std::fs::metadata(&a.file).map(|m| m.len()).unwrap_or(0);
+    preflight::check_writable(&a.session, bytes)?;
+    let store = Store::open(&a.session)?;
+    let session = store.load_session_without_frames()?;
+    let opts = crate::ingest::xdf::XdfImportOptions {
+        user: a.user.clone(),
+        labels: a.labels.clone(),
+        streams: a.streams.clone(),
+        id: a.id.clone(),
+    };
+    let import = crate::ingest::xdf::prepare_xdf_import(&session, &a.file, &opts)?;
+    let part = match a.split {
+        SplitArg::Train => Some(SplitPart::Train),
+        SplitArg::Test => Some(SplitPart::Test),
+        SplitArg::None => None,
+    };
+    let splits: Vec<Option<SplitPart>> = if part.is_some() { vec![part; import.demos.len()] } else { Vec::new() };
+    store.add_demonstrations(&import.demos, &import.new_users, &splits)?;
+    for n in &import.notes {
+        println!("{n}");
+    }
+    println!("imported {} demonstrations into {}", import.demos.len(), show(&a.session));
     Ok(())
 }

@@ -1,6 +1,6 @@
 //! File formats shared with the field: HTK parameter files, label files and
 //! MLFs, HTK model definitions (MMF), SLF word networks, ELAN EAF and Praat TextGrid tiers;
-//! CSV recordings through a column mapping ([`csv_import`]).
+//! CSV recordings through a column mapping ([`csv_import`]); XDF files of LSL streams ([`xdf`]).
 //!
 //! HTK's semantics (the HTK Book) are the reference; the code is grasplab's
 //! own. Every reader comes as `read_*_str`/`read_*_bytes` (with a name for the
@@ -18,6 +18,7 @@ pub mod mmf;
 pub mod slf;
 pub mod textgrid;
 pub mod tiers;
+pub mod xdf;
 
 pub use csv_import::{CsvImportError, CsvMapping, Recording};
 pub use error::{FormatError, Result};

@@ -26,6 +26,8 @@ use std::sync::Arc;
 
 use thiserror::Error;
 
+pub use crate::formats::xdf::{channels_of_xml, ChannelMeta};
+
 /// `cft_double64` of liblsl's `lsl_channel_format_t`.
 const CFT_DOUBLE64: i32 = 2;
 /// `lsl_timeout_error`.
@@ -636,77 +638,9 @@ impl Inlet {
     }
 }
 
-/// The channels a stream's description lists (`desc/channels/channel`):
-/// per channel its `label`, `unit` and `type` (empty when absent).
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct ChannelMeta {
-    /// The channel's label.
-    pub label: String,
-    /// Its unit.
-    pub unit: String,
-    /// Its type.
-    pub kind: String,
-}
-
-/// Reads the channel list of a stream description's XML (LSL's and XDF's
-/// stream headers use the same `desc/channels/channel` layout).
-pub fn channels_of_xml(xml: &str) -> Vec<ChannelMeta> {
-    use quick_xml::events::Event;
-    let mut reader = quick_xml::Reader::from_str(xml);
-    let mut path: Vec<String> = Vec::new();
-    let mut out = Vec::new();
-    loop {
-        match reader.read_event() {
-            Ok(Event::Start(e)) => {
-                let name = e.name().as_ref().to_string();
-                path.push(name);
-                if path.ends_with(&["desc".into(), "channels".into(), "channel".into()]) {
-                    out.push(ChannelMeta::default());
-                }
-            }
-            Ok(Event::End(_)) => {
-                path.pop();
-            }
-            Ok(Event::Text(t)) => {
-                let n = path.len();
-                if n >= 4 && path[n - 4..n - 1] == ["desc", "channels", "channel"] {
-                    let text = t.xml10_content().trim().to_string();
-                    if let Some(ch) = out.last_mut() {
-                        match path[n - 1].as_str() {
-                            "label" => ch.label = text,
-                            "unit" => ch.unit = text,
-                            "type" => ch.kind = text,
-                            _ => {}
-                        }
-                    }
-                }
-            }
-            Ok(Event::Eof) | Err(_) => break,
-            _ => {}
-        }
-    }
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn channel_labels_are_read_from_the_description() {
-        let xml = "<?xml version=\"1.0\"?><info><name>g</name><desc><channels>\
-                   <channel><label>thumb_mpj</label><unit>counts</unit><type>joint_flexion</type></channel>\
-                   <channel><label>tac_palm</label></channel></channels></desc></info>";
-        let ch = channels_of_xml(xml);
-        assert_eq!(ch.len(), 2);
-        assert_eq!(
-            ch[0],
-            ChannelMeta { label: "thumb_mpj".into(), unit: "counts".into(), kind: "joint_flexion".into() }
-        );
-        assert_eq!(ch[1].label, "tac_palm");
-        assert!(channels_of_xml("<info><desc/></info>").is_empty());
-        assert!(channels_of_xml("not xml <<").is_empty());
-    }
 
     #[test]
     fn a_missing_library_names_what_was_tried() {
