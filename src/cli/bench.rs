@@ -50,6 +50,8 @@ pub enum BenchCase {
     Load(super::bench_load::BenchLoadArgs),
     /// `htk recognize` on one long parameter file, streamed: time and peak memory.
     Htk(super::bench_htk::BenchHtkArgs),
+    /// Live capture over LSL at 100 Hz with online recognition: segment latency and samples lost.
+    Live(super::bench_live::BenchLiveArgs),
 }
 
 /// The figures a run prints.
@@ -100,6 +102,7 @@ pub fn run(args: &BenchArgs, mem: &dyn MemoryProbe) -> Result<()> {
             return super::bench_load::run(&super::bench_load::BenchCommand::Load(a.clone()), mem)
         }
         Some(BenchCase::Htk(a)) => return super::bench_htk::run(a, mem),
+        Some(BenchCase::Live(a)) => return super::bench_live::run(a),
         None => {}
     }
     let report = measure(args, mem)?;

@@ -345,14 +345,19 @@ pub fn record(a: &RecordArgs) -> Result<()> {
     if models.is_some() && cap.recognition_error.is_none() {
         let online = Decoded { segments: cap.segments.clone(), score: 0.0 };
         println!("online: {}", super::session_cmds::hyp_text(&online, &demo.timestamps, nominal));
-        let mut l = cap.latencies.clone();
-        if !l.is_empty() {
+        // The segments decided only at the end waited for the end, not for
+        // the decoder: they are left out of the figure.
+        let mut l = cap.latencies[..cap.latencies.len() - cap.decided_at_end].to_vec();
+        if l.is_empty() {
+            println!("latency: every segment was decided at the end ({})", cap.decided_at_end);
+        } else {
             l.sort_by(f64::total_cmp);
             println!(
-                "latency: median {:.0} ms, max {:.0} ms over {} segments (the last ones decided at the end)",
+                "latency: median {:.0} ms, max {:.0} ms over {} segments decided while recording ({} more at the end)",
                 1000.0 * l[l.len() / 2],
                 1000.0 * l[l.len() - 1],
-                l.len()
+                l.len(),
+                cap.decided_at_end
             );
         }
     }

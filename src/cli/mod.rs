@@ -4,6 +4,7 @@ pub mod adapt_cmd;
 pub mod bench;
 pub mod bench_app;
 pub mod bench_htk;
+pub mod bench_live;
 pub mod bench_load;
 pub mod calibrate_cmd;
 pub mod checks;

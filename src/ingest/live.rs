@@ -216,6 +216,9 @@ pub struct Capture {
     pub latencies: Vec<f64>,
     /// Why recognition stopped early, if it did.
     pub recognition_error: Option<String>,
+    /// How many of the last segments were decided only when the recording
+    /// ended (their latency is the time to the end, not the decoder's).
+    pub decided_at_end: usize,
 }
 
 /// Why a recording ended.
@@ -420,6 +423,7 @@ pub fn record(
         match r.finish() {
             Ok(segs) => {
                 let now = lsl.local_clock();
+                cap.decided_at_end = segs.len();
                 for s in segs {
                     announce(&mut cap, s, now, cfg.period, on_event);
                 }

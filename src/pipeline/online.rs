@@ -98,6 +98,26 @@ impl OnlineModels {
         })
     }
 
+    /// Bounds the decision latency to `frames` (the decoder then commits to
+    /// the best path so far when a frame waits longer: the hypothesis may
+    /// differ from `recognize`'s, which never forces).
+    pub fn bounded(mut self, frames: usize) -> Self {
+        self.spec.decode.max_latency = Some(frames.max(1));
+        self.notes.push(format!(
+            "decisions forced after {frames} frames: the online hypothesis may differ from recognize's"
+        ));
+        self
+    }
+
+    /// Prunes paths more than `beam` below the frame's best (as `recognize
+    /// --beam`, which then gives the same hypothesis): segments are decided
+    /// sooner, as fewer paths survive to disagree.
+    pub fn with_beam(mut self, beam: f64) -> Self {
+        self.spec.decode.beam = Some(beam);
+        self.tm.spec.decode.beam = Some(beam);
+        self
+    }
+
     /// The session's newest model set for `user`; `None` when it has none.
     pub fn newest(session: &Session, user: &str) -> Result<Option<Self>> {
         match session.model_sets.last() {
@@ -118,7 +138,9 @@ impl OnlineModels {
     /// A recogniser for one recording whose frames come every `period` seconds.
     pub fn recognizer(&self, period: f64) -> Result<OnlineRecognizer<'_>> {
         let decoder =
-            Decoder::new(&self.tm.models, &self.net, DecodeConfig { max_latency: None, ..self.spec.decode.clone() })?;
+            // The spec's latency bound, when one is set ([`Self::bounded`]),
+            // forces decisions; without one the output equals the batch decoder's.
+            Decoder::new(&self.tm.models, &self.net, DecodeConfig { ..self.spec.decode.clone() })?;
         let warming = self.spec.features.pad_baseline && !self.profile.pad_channels().is_empty();
         let features = if warming { None } else { Some(self.features(None, period)?) };
         Ok(OnlineRecognizer { m: self, features, warm: Vec::new(), period, decoder, frames: 0 })
