@@ -313,3 +313,19 @@ fn a_missing_liblsl_names_what_was_tried() {
     assert!(err.contains("pylsl"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
 }
+
+#[test]
+fn bench_live_streams_a_few_seconds_without_losing_a_sample() {
+    if !pylsl_present() {
+        return;
+    }
+    let r = grasplab(["bench", "live", "--minutes", "0.05"]);
+    assert!(r.ok, "{}\n{}", r.stdout, r.stderr);
+    assert!(r.stdout.contains(": 0 lost, 0 gaps, 0 clock jumps"), "{}", r.stdout);
+    assert!(
+        r.stdout.contains("online segment latency: median") || r.stdout.contains("no segment was decided"),
+        "{}",
+        r.stdout
+    );
+    assert!(r.stdout.contains("(identical)"), "without a latency bound online equals batch: {}", r.stdout);
+}

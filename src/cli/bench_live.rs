@@ -95,7 +95,11 @@ pub fn run(a: &BenchLiveArgs) -> Result<()> {
     };
     let demos: Vec<_> = {
         let t = session.test_demos();
-        if t.is_empty() { session.demonstrations.iter().collect() } else { t }
+        if t.is_empty() {
+            session.demonstrations.iter().collect()
+        } else {
+            t
+        }
     };
     let Some(first) = demos.first() else { bail!("the session has no demonstrations to stream") };
     let user = first.user.clone();
@@ -104,7 +108,11 @@ pub fn run(a: &BenchLiveArgs) -> Result<()> {
         "models {:?}: {} models, {} grasp classes in the network; set up in {:.1} s",
         tm.name,
         tm.models.models.len(),
-        tm.models.models.iter().filter(|m| session.inventory.role_of(&m.name) == Some(crate::model::ClassRole::Grasp)).count(),
+        tm.models
+            .models
+            .iter()
+            .filter(|m| session.inventory.role_of(&m.name) == Some(crate::model::ClassRole::Grasp))
+            .count(),
         start.elapsed().as_secs_f64()
     );
     // Whole demonstrations, as many as fill the time: a recording that
@@ -165,7 +173,11 @@ pub fn run(a: &BenchLiveArgs) -> Result<()> {
         let show = a.segments;
         let mut on_event = |e: &live::LiveEvent| {
             if let (true, live::LiveEvent::Segment { segment, start_s, end_s, latency_s }) = (show, e) {
-                println!("  {start_s:8.2} {end_s:8.2} s  {:<8} decided {:.0} ms after its end", segment.label, latency_s * 1000.0);
+                println!(
+                    "  {start_s:8.2} {end_s:8.2} s  {:<8} decided {:.0} ms after its end",
+                    segment.label,
+                    latency_s * 1000.0
+                );
             }
         };
         let cap = live::record(&lsl, &inlet, &map, Some(recognizer), &cfg, &stop, &mut on_event);

@@ -95,6 +95,15 @@ pub struct RecordArgs {
     /// Recognise with this model set (default: the session's newest).
     #[arg(long)]
     pub models: Option<String>,
+    /// Prune paths more than this below the best (log score), as
+    /// `recognize --beam` (which then gives the same hypothesis): segments
+    /// are decided sooner.
+    #[arg(long)]
+    pub beam: Option<f64>,
+    /// Force a decision when a frame has waited this long (ms): bounded
+    /// latency, but the hypothesis may then differ from `recognize`'s.
+    #[arg(long, value_name = "MS")]
+    pub max_latency_ms: Option<f64>,
     /// Record without recognising.
     #[arg(long)]
     pub no_recognition: bool,
@@ -243,6 +252,12 @@ pub fn record(a: &RecordArgs) -> Result<()> {
         lsl.path().display()
     );
     println!("{}", map.note);
+    if let Some(b) = a.beam {
+        super::checks::positive("--beam", b)?;
+    }
+    if let Some(ms) = a.max_latency_ms {
+        super::checks::positive("--max-latency-ms", ms)?;
+    }
     let models: Option<OnlineModels> = if a.no_recognition {
         None
     } else {
@@ -251,6 +266,16 @@ pub fn record(a: &RecordArgs) -> Result<()> {
             None => OnlineModels::newest(&session, &a.user)?,
         }
     };
+    let models = models.map(|m| {
+        let m = match a.beam {
+            Some(b) => m.with_beam(b),
+            None => m,
+        };
+        match a.max_latency_ms {
+            Some(ms) => m.bounded((ms / 1000.0 / period).round().max(1.0) as usize),
+            None => m,
+        }
+    });
     let trained: Vec<String> = match &models {
         // Drawn from the grasps the session's recordings show (those the
         // models can have learnt), not from every class of the taxonomy.
@@ -387,7 +412,12 @@ pub fn record(a: &RecordArgs) -> Result<()> {
         let Some(d) = session.demonstrations.last() else { return Ok(()) };
         match pipeline::recognize(&session, &m.tm, &[d]) {
             Ok(offline) => {
-                let same = offline.first().map(|o| o.segments == cap.segments).unwrap_or(false);
+                // Labels and boundaries; scores differ where the features
+                // do (pad rest levels from the first seconds).
+                let key = |s: &[crate::model::Segment]| -> Vec<(String, usize, usize)> {
+                    s.iter().map(|g| (g.label.clone(), g.start, g.end)).collect()
+                };
+                let same = offline.first().map(|o| key(&o.segments) == key(&cap.segments)).unwrap_or(false);
                 if same {
                     println!("recognize on the saved recording gives the same segments");
                 } else if let Some(o) = offline.first() {

@@ -62,7 +62,7 @@ impl ChannelMap {
         if count != want {
             return Err(LiveError::Channels(format!(
                 "stream {stream:?} has {count} channels, but the session's device profile {:?} has {want} ({}); \
-                 record with a session whose profile fits the glove (import csv --new-session with its mapping)",
+                 use a session whose profile fits this device (import csv --new-session with its mapping makes one)",
                 profile.name,
                 profile_channel_list(profile)
             )));

@@ -103,9 +103,8 @@ impl OnlineModels {
     /// differ from `recognize`'s, which never forces).
     pub fn bounded(mut self, frames: usize) -> Self {
         self.spec.decode.max_latency = Some(frames.max(1));
-        self.notes.push(format!(
-            "decisions forced after {frames} frames: the online hypothesis may differ from recognize's"
-        ));
+        self.notes
+            .push(format!("decisions forced after {frames} frames: the online hypothesis may differ from recognize's"));
         self
     }
 
