@@ -37,6 +37,7 @@ use grasplab::formats::htk_param::read_param_bytes;
 use grasplab::formats::mmf::read_mmf_str;
 use grasplab::formats::slf::read_slf_str;
 use grasplab::formats::textgrid::read_textgrid_bytes;
+use grasplab::formats::xdf::read_xdf_bytes;
 use grasplab::formats::FrameClock;
 use grasplab::model::{ClassInventory, Grammar};
 use rand::{Rng, SeedableRng};
@@ -262,6 +263,7 @@ fn readers() -> Vec<Reader> {
             run: Box::new(|b| res(read_slf_str(NAME, &text(b)))),
             names: NAME.into(),
         },
+        Reader { name: "XDF", corpus: "xdf", run: Box::new(|b| res(read_xdf_bytes(b, NAME))), names: NAME.into() },
         Reader {
             name: "session index (session.json)",
             corpus: "session_index",
