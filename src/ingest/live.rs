@@ -315,7 +315,10 @@ pub fn record(
             cap.end = EndReason::Stopped;
             break;
         }
-        let n = match inlet.pull(&mut data, &mut stamps, 512, 0.05) {
+        // liblsl waits up to the timeout to fill the buffer: a short one
+        // keeps the decisions (and the latency figures) within 10 ms of
+        // the samples' arrival.
+        let n = match inlet.pull(&mut data, &mut stamps, 512, 0.01) {
             Ok(n) => n,
             Err(LslError::Lost) => {
                 cap.end = EndReason::Lost;
