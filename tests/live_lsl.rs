@@ -169,10 +169,12 @@ fn a_pylsl_outlet_is_recorded_sample_for_sample_and_online_equals_offline() {
     assert_eq!(got.raw, sent.raw);
     assert_eq!(got.transcription, ["PoS", "RLS", "Lat", "RLS", "Tip", "RLS"]);
     assert_eq!(got.user, "User1");
-    // Stamps relative to the first sample, at ten times the pace.
+    // Stamps relative to the first sample, at ten times the pace (within
+    // 0.1 ms: liblsl's clock-offset estimate, re-measured every second, may
+    // move by microseconds even on one machine).
     let t0 = sent.timestamps[0];
     for (a, b) in got.timestamps.iter().zip(&sent.timestamps) {
-        assert!((a - (b - t0) / 10.0).abs() < 1e-6, "{a} vs {}", (b - t0) / 10.0);
+        assert!((a - (b - t0) / 10.0).abs() < 1e-4, "{a} vs {}", (b - t0) / 10.0);
     }
     // The online hypothesis is what recognize gives on the saved recording.
     assert!(r.stdout.contains("recognize on the saved recording gives the same segments"), "{}", r.stdout);
