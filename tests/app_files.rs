@@ -361,3 +361,84 @@ fn typed_paths_export_and_import_tiers_and_choose_import_files() {
     assert!(files.len() > 3 && files.iter().all(|f| f.extension().is_some_and(|e| e == "csv")), "{files:?}");
     assert!(files.contains(&fixture("header.csv")));
 }
+
+#[test]
+fn the_record_window_opens_from_the_file_menu_and_says_why_nothing_was_recorded() {
+    let dir = small_session();
+    let mut h = harness_with(Settings::default(), Some(dir.path().to_path_buf()));
+    h.get_by_label("File").click();
+    h.run();
+    h.get_by_label_contains("Record from LSL…").click();
+    h.run();
+    h.get_by_role_and_label(egui::accesskit::Role::TextInput, "Stream").click();
+    h.run();
+    h.get_by_role_and_label(egui::accesskit::Role::TextInput, "Stream").type_text("no-such-stream-for-the-window");
+    h.run();
+    h.get_by_role_and_label(egui::accesskit::Role::TextInput, "User").click();
+    h.run();
+    h.get_by_role_and_label(egui::accesskit::Role::TextInput, "User").type_text("Tester");
+    h.run();
+    h.get_by_label("Start recording").click();
+    h.run();
+    assert!(h.query_by_label_contains("Name the user first").is_none(), "the user was typed");
+    // The recorder runs in a thread: frames go on until it has answered.
+    let t0 = std::time::Instant::now();
+    while h.query_by_label_contains("Not recorded:").is_none() {
+        assert!(t0.elapsed().as_secs() < 30, "the Record window never said why nothing was recorded");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        h.step();
+    }
+    // Without liblsl it says so; with it, that no such stream appeared. Nothing was added.
+    assert!(
+        h.query_by_label_contains("no LSL stream named").is_some() || h.query_by_label_contains("liblsl").is_some()
+    );
+    assert_eq!(h.state().state().session().map(|l| l.session.demonstrations.len()), Some(2));
+}
+
+#[test]
+fn a_recording_from_a_live_stream_joins_the_session_and_is_shown() {
+    if grasplab::ingest::lsl::Lsl::load().is_err() {
+        assert!(std::env::var_os("GRASPLAB_REQUIRE_LSL").is_none(), "GRASPLAB_REQUIRE_LSL is set but liblsl is absent");
+        eprintln!("skipped: liblsl not found (pip install pylsl==1.18.6)");
+        return;
+    }
+    let dir = small_session();
+    let first = Session::load(dir.path()).expect("loads").demonstrations[0].clone();
+    let name = format!("grasplab-app-test-{}", std::process::id());
+    let mut outlet = std::process::Command::new(env!("CARGO_BIN_EXE_grasplab"))
+        .args(["stream", "--session"])
+        .arg(dir.path())
+        .args(["--demo", &first.id, "--rate", "10", "--name", &name])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("grasplab stream starts");
+    let mut h = harness_with(Settings::default(), Some(dir.path().to_path_buf()));
+    apply(&mut h, FileCommand::ShowRecordDialog);
+    for (field, text) in [("Stream", name.as_str()), ("User", "Live"), ("Grasps", "PoS, Tip")] {
+        h.get_by_role_and_label(egui::accesskit::Role::TextInput, field).click();
+        h.run();
+        h.get_by_role_and_label(egui::accesskit::Role::TextInput, field).type_text(text);
+        h.run();
+    }
+    h.get_by_label("Start recording").click();
+    let t0 = std::time::Instant::now();
+    // The outlet plays the demonstration at 10x and closes: the recording ends by itself.
+    while h.query_by_label_contains("Recorded:").is_none() {
+        assert!(h.query_by_label_contains("Not recorded:").is_none(), "the recording failed");
+        assert!(t0.elapsed().as_secs() < 60, "the recording never ended");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        h.step();
+    }
+    h.run();
+    let _ = outlet.wait();
+    let state = h.state().state();
+    let l = state.session().expect("a session");
+    let added = l.session.demonstrations.last().expect("a demonstration");
+    assert_eq!(l.session.demonstrations.len(), 3);
+    assert_eq!(added.id, "Live_live_1");
+    assert_eq!(added.raw, first.raw, "every sample, as sent");
+    assert_eq!(added.transcription, ["PoS", "RLS", "Tip", "RLS"]);
+    // Shown for correction, as an unsaved (undoable) change.
+    assert_eq!(state.view.demo(l).map(|d| d.id.as_str()), Some("Live_live_1"));
+}

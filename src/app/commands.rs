@@ -118,6 +118,8 @@ pub enum FileCommand {
     ForgetMissingRecent,
     /// Show the CSV import dialog.
     ShowImportDialog,
+    /// Show the Record window (live capture over LSL).
+    ShowRecordDialog,
     /// Ask for a tier file (EAF, TextGrid, HTK label) and read it.
     ImportTiersDialog,
     /// Read a tier file for the shown demonstration and show its tiers.

@@ -62,6 +62,8 @@ pub enum Window {
     ImportCsv,
     /// The tier export dialog.
     ExportTiers,
+    /// The Record window (live capture over LSL).
+    Record,
     /// The tiers of a file just read, to choose the new reference from.
     TierImport(TierFile),
 }

@@ -56,6 +56,10 @@ impl Files<'_> {
                 Some(_) => vec![Effect::Show(Window::ImportCsv)],
                 None => error("Cannot import", "Open a session to import into first."),
             },
+            FileCommand::ShowRecordDialog => match self.doc.loaded() {
+                Some(_) => vec![Effect::Show(Window::Record)],
+                None => error("Cannot record", "Open a session to record into first."),
+            },
             FileCommand::ShowExportDialog => match self.doc.loaded() {
                 Some(_) => vec![Effect::Show(Window::ExportTiers)],
                 None => error("Cannot export", "Open a session first."),

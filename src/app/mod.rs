@@ -28,6 +28,7 @@ pub mod errors;
 pub mod file;
 pub mod history;
 pub mod inspect;
+pub mod live_record;
 pub mod loaded;
 pub mod outside;
 pub mod path_complete;

@@ -240,6 +240,7 @@ fn dialogs_are_effects_for_the_shell() {
     assert_eq!(s.apply(FileCommand::ImportTiersDialog), vec![Effect::AskFile(FilePurpose::ImportTiers)]);
     assert_eq!(s.apply(FileCommand::ShowImportDialog), vec![Effect::Show(Window::ImportCsv)]);
     assert_eq!(s.apply(FileCommand::ShowExportDialog), vec![Effect::Show(Window::ExportTiers)]);
+    assert_eq!(s.apply(FileCommand::ShowRecordDialog), vec![Effect::Show(Window::Record)]);
     let effects = s.apply(FileCommand::OpenTierFile(PathBuf::from("/no/such/file.TextGrid")));
     assert!(matches!(&effects[..], [Effect::ShowError { title: "Could not read the tiers", .. }]), "{effects:?}");
 }

@@ -50,6 +50,7 @@ pub fn file_menu_entries() -> Vec<MenuEntry> {
         action("Import CSV…", None, FileCommand::ShowImportDialog.into()),
         action("Import tiers (EAF/TextGrid/HTK label)…", None, FileCommand::ImportTiersDialog.into()),
         action("Export tiers…", None, FileCommand::ShowExportDialog.into()),
+        action("Record from LSL…", None, FileCommand::ShowRecordDialog.into()),
         MenuEntry::Separator,
         action("Quit", Some("Ctrl+Q"), FileCommand::Quit.into()),
     ]
@@ -145,6 +146,7 @@ mod tests {
                 "Import CSV…",
                 "Import tiers (EAF/TextGrid/HTK label)…",
                 "Export tiers…",
+                "Record from LSL…",
                 "Quit"
             ]
         );

@@ -43,6 +43,7 @@ pub mod tier_files;
 pub mod timeline;
 pub mod top_bar;
 pub mod training;
+pub mod record;
 pub mod windows;
 
 use std::collections::VecDeque;
@@ -147,6 +148,8 @@ pub struct Windows {
     pub export: ExportDialog,
     /// The tier import dialog.
     pub tier_import: TierImportWindow,
+    /// The Record window.
+    pub record: record::RecordWindow,
     /// The path window (typed path or native dialog), drawn over the others.
     pub path: PathPrompt,
 }
@@ -162,12 +165,13 @@ impl Windows {
             import: ImportDialog::default(),
             export: ExportDialog::default(),
             tier_import: TierImportWindow::default(),
+            record: record::RecordWindow::default(),
             path: PathPrompt::new(native),
         }
     }
 
     /// Every window, in drawing order.
-    fn list(&mut self) -> [&mut dyn AppWindow; 8] {
+    fn list(&mut self) -> [&mut dyn AppWindow; 9] {
         [
             &mut self.questions,
             &mut self.inspector,
@@ -177,6 +181,7 @@ impl Windows {
             &mut self.import,
             &mut self.export,
             &mut self.tier_import,
+            &mut self.record,
         ]
     }
 }
@@ -282,6 +287,7 @@ impl GraspApp {
             Effect::ShowError { title, text } => self.windows.error.show_error(title, text),
             Effect::Show(Window::ImportCsv) => self.windows.import.show(self.state.session().map(|l| &l.session)),
             Effect::Show(Window::ExportTiers) => self.windows.export.open = true,
+            Effect::Show(Window::Record) => self.windows.record.open = true,
             Effect::Show(Window::TierImport(file)) => {
                 self.windows.tier_import.dialog = Some(TierImportDialog::new(file));
             }

@@ -1,0 +1,228 @@
+//! A live recording for the app's Record window, without egui: the
+//! recorder of `grasplab record` ([`crate::ingest::live::record`]) in a
+//! background thread, its events sent to the UI thread, which polls them
+//! every frame. When it ends, the recording comes back as a [`DemoImport`]
+//! for the app's command path (`EditCommand::ImportDemos`: one undoable
+//! change, the new demonstration shown for correction).
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
+use std::sync::Arc;
+
+use crate::data::timing::{GapParams, GapReport};
+use crate::data::{Session, UserRecord};
+use crate::ingest::live::{self, ChannelMap, LiveEvent, RecordConfig};
+use crate::ingest::lsl::Lsl;
+use crate::ingest::{DemoImport, SplitJoin};
+use crate::model::Segment;
+use crate::pipeline::online::OnlineModels;
+
+/// What a recording asks for.
+#[derive(Debug, Clone, Default)]
+pub struct RecordRequest {
+    /// The stream's name; empty: the only `Glove` stream (or the only stream).
+    pub stream: String,
+    /// Who performs.
+    pub user: String,
+    /// The grasps prompted.
+    pub labels: Vec<String>,
+    /// Seconds to look for the stream.
+    pub wait_s: f64,
+}
+
+enum Msg {
+    Started(String),
+    Event(LiveEvent),
+    Done(Result<DemoImport, String>),
+}
+
+/// A segment decided online, with its times and latency.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LiveSegment {
+    /// The segment.
+    pub segment: Segment,
+    /// Start in recording seconds.
+    pub start_s: f64,
+    /// End in recording seconds.
+    pub end_s: f64,
+    /// From its last sample to its decision.
+    pub latency_s: f64,
+}
+
+/// A recording under way (or just ended).
+pub struct LiveRecording {
+    stop: Arc<AtomicBool>,
+    rx: mpsc::Receiver<Msg>,
+    /// What the recorder said (stream found, gaps, clock jumps, the end).
+    pub messages: Vec<String>,
+    /// The hypothesis tier so far.
+    pub segments: Vec<LiveSegment>,
+    /// Frames so far.
+    pub frames: usize,
+    /// Recording time of the last frame.
+    pub at_s: f64,
+    /// Whether the recorder thread has ended.
+    pub finished: bool,
+}
+
+impl LiveRecording {
+    /// Starts recording `req` into a copy of `session` in a background thread.
+    pub fn start(session: &Session, req: RecordRequest) -> Self {
+        let (tx, rx) = mpsc::channel();
+        let stop = Arc::new(AtomicBool::new(false));
+        let session = session.clone();
+        let flag = stop.clone();
+        std::thread::spawn(move || {
+            let out = run(&session, &req, &flag, &tx).map_err(|e| format!("{e:#}"));
+            let _ = tx.send(Msg::Done(out));
+        });
+        Self { stop, rx, messages: Vec::new(), segments: Vec::new(), frames: 0, at_s: 0.0, finished: false }
+    }
+
+    /// Asks the recorder to stop (it then ends and hands the recording back).
+    pub fn stop(&self) {
+        self.stop.store(true, Ordering::Relaxed);
+    }
+
+    /// Takes what the recorder sent; returns the recording once, when it ended.
+    pub fn poll(&mut self) -> Option<Result<DemoImport, String>> {
+        let mut done = None;
+        while let Ok(m) = self.rx.try_recv() {
+            match m {
+                Msg::Started(s) => self.messages.push(s),
+                Msg::Event(LiveEvent::Segment { segment, start_s, end_s, latency_s }) => {
+                    self.segments.push(LiveSegment { segment, start_s, end_s, latency_s })
+                }
+                Msg::Event(LiveEvent::Progress { frames, at_s }) => {
+                    self.frames = frames;
+                    self.at_s = at_s;
+                }
+                Msg::Event(LiveEvent::Gap { at_s, missing_s }) => {
+                    self.messages.push(format!("gap at {at_s:.2} s: {missing_s:.3} s missing"))
+                }
+                Msg::Event(LiveEvent::ClockJump { at_s, by_s, what }) => {
+                    self.messages.push(format!("clock jump at {at_s:.2} s ({what}, {by_s:+.3} s); samples kept"))
+                }
+                Msg::Event(LiveEvent::RecognitionStopped(m)) => self.messages.push(format!("recognition stopped: {m}")),
+                Msg::Done(r) => {
+                    self.finished = true;
+                    done = Some(r);
+                }
+            }
+        }
+        done
+    }
+
+    /// The median latency of the segments decided so far (seconds).
+    pub fn median_latency(&self) -> Option<f64> {
+        let mut v: Vec<f64> = self.segments.iter().map(|s| s.latency_s).collect();
+        if v.is_empty() {
+            return None;
+        }
+        v.sort_by(f64::total_cmp);
+        Some(v[v.len() / 2])
+    }
+}
+
+fn run(
+    session: &Session,
+    req: &RecordRequest,
+    stop: &AtomicBool,
+    tx: &mpsc::Sender<Msg>,
+) -> anyhow::Result<DemoImport> {
+    let lsl = Lsl::load()?;
+    let found = if req.stream.trim().is_empty() {
+        let all = lsl.resolve(None, req.wait_s)?;
+        let gloves: Vec<usize> = (0..all.len()).filter(|&i| all[i].kind() == live::STREAM_TYPE).collect();
+        let pick = if gloves.len() == 1 { gloves[0] } else { 0 };
+        if all.is_empty() || (gloves.len() != 1 && all.len() != 1) {
+            anyhow::bail!("{} streams are visible: type the stream's name", all.len());
+        }
+        all.into_iter().nth(pick)
+    } else {
+        lsl.resolve(Some(("name", req.stream.trim())), req.wait_s)?.into_iter().next()
+    };
+    let info = found
+        .ok_or_else(|| anyhow::anyhow!("no LSL stream named {:?} appeared within {} s", req.stream, req.wait_s))?;
+    let inlet = info.inlet(360)?;
+    let full = inlet.full_info(5.0)?;
+    let map = ChannelMap::new(&session.profile, &full.name(), full.channel_count(), &live::stream_channels(&full))?;
+    let _ = tx.send(Msg::Started(map.note.clone()));
+    let rate = full.nominal_rate();
+    let period = if rate > 0.0 { 1.0 / rate } else { 1.0 / session.profile.frame_rate_hz };
+    let models = OnlineModels::newest(session, &req.user)?;
+    match &models {
+        Some(m) => {
+            let _ = tx.send(Msg::Started(format!("recognising online with {:?}", m.tm.name)));
+        }
+        None => {
+            let _ = tx.send(Msg::Started("no model set: recording without recognition".into()));
+        }
+    }
+    let recognizer = match &models {
+        Some(m) => Some(m.recognizer(period)?),
+        None => None,
+    };
+    inlet.open(5.0)?;
+    let cfg = RecordConfig { seconds: None, idle_timeout_s: 3.0, period };
+    let mut on_event = |e: &LiveEvent| {
+        let _ = tx.send(Msg::Event(e.clone()));
+    };
+    let cap = live::record(&lsl, &inlet, &map, recognizer, &cfg, stop, &mut on_event)?;
+    if cap.timestamps.is_empty() {
+        anyhow::bail!("no sample arrived: nothing recorded");
+    }
+    let id = live::new_id(session, &req.user);
+    let demo = live::to_demonstration(session, &cap, &id, &req.user, &req.labels);
+    let new_users = if session.user(&req.user).is_none() {
+        vec![UserRecord {
+            id: req.user.clone(),
+            description: "recorded live".into(),
+            calibration: None,
+            calibration_poses: None,
+            hand_scale: None,
+        }]
+    } else {
+        Vec::new()
+    };
+    let gaps = GapReport::of(&demo.timestamps, &GapParams::default());
+    let notes = vec![format!("{id}: {} frames, {:.2} s, {}", demo.frame_count(), demo.duration(), gaps.summary())];
+    Ok(DemoImport {
+        demos: vec![demo],
+        splits: vec![SplitJoin::None],
+        gaps: vec![gaps],
+        new_users,
+        notes,
+        warnings: Vec::new(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::data::DeviceProfile;
+
+    #[test]
+    fn a_stream_that_is_not_there_ends_the_recording_with_a_message() {
+        let s = Session::new("t", DeviceProfile::cyberglove18_tactile16());
+        let req = RecordRequest {
+            stream: "no-such-stream-for-the-app".into(),
+            user: "U".into(),
+            wait_s: 0.3,
+            ..Default::default()
+        };
+        let mut rec = LiveRecording::start(&s, req);
+        let t0 = std::time::Instant::now();
+        let out = loop {
+            if let Some(r) = rec.poll() {
+                break r;
+            }
+            assert!(t0.elapsed().as_secs() < 30, "the recorder never ended");
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        };
+        // With liblsl: no such stream; without: liblsl not found. Never a panic.
+        let e = out.err().unwrap_or_default();
+        assert!(e.contains("no LSL stream named") || e.contains("liblsl"), "{e}");
+        assert!(rec.finished);
+    }
+}
