@@ -104,6 +104,9 @@ pub fn run(a: &BenchLiveArgs) -> Result<()> {
     let Some(first) = demos.first() else { bail!("the session has no demonstrations to stream") };
     let user = first.user.clone();
     let frames: Vec<Vec<f64>> = demos.iter().flat_map(|d| d.raw.frames().map(<[f64]>::to_vec)).collect();
+    if frames.is_empty() {
+        bail!("the session's demonstrations have no frames to stream");
+    }
     println!(
         "models {:?}: {} models, {} grasp classes in the network; set up in {:.1} s",
         tm.name,
