@@ -10,7 +10,7 @@ use std::sync::mpsc;
 use std::sync::Arc;
 
 use crate::data::timing::{GapParams, GapReport};
-use crate::data::{Session, UserRecord};
+use crate::data::Session;
 use crate::ingest::live::{self, ChannelMap, LiveEvent, RecordConfig};
 use crate::ingest::lsl::Lsl;
 use crate::ingest::{DemoImport, SplitJoin};
@@ -174,17 +174,7 @@ fn run(
     }
     let id = live::new_id(session, &req.user);
     let demo = live::to_demonstration(session, &cap, &id, &req.user, &req.labels);
-    let new_users = if session.user(&req.user).is_none() {
-        vec![UserRecord {
-            id: req.user.clone(),
-            description: "recorded live".into(),
-            calibration: None,
-            calibration_poses: None,
-            hand_scale: None,
-        }]
-    } else {
-        Vec::new()
-    };
+    let new_users = live::new_users(session, &req.user);
     let gaps = GapReport::of(&demo.timestamps, &GapParams::default());
     let notes = vec![format!("{id}: {} frames, {:.2} s, {}", demo.frame_count(), demo.duration(), gaps.summary())];
     Ok(DemoImport {

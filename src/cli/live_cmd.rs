@@ -9,7 +9,7 @@ use rand::SeedableRng;
 
 use crate::data::store::{preflight, SplitPart, Store};
 use crate::data::timing::{median_period, GapParams, GapReport};
-use crate::data::{Session, UserRecord};
+use crate::data::Session;
 use crate::ingest::live::{self, ChannelMap, EndReason, LiveEvent, RecordConfig};
 use crate::ingest::lsl::{Lsl, StreamInfo};
 use crate::model::decode::Decoded;
@@ -386,17 +386,7 @@ pub fn record(a: &RecordArgs) -> Result<()> {
             );
         }
     }
-    let new_users: Vec<UserRecord> = if session.user(&a.user).is_none() {
-        vec![UserRecord {
-            id: a.user.clone(),
-            description: "recorded live".into(),
-            calibration: None,
-            calibration_poses: None,
-            hand_scale: None,
-        }]
-    } else {
-        Vec::new()
-    };
+    let new_users = live::new_users(&session, &a.user);
     let split = match a.split {
         super::import_export::SplitArg::Train => vec![Some(SplitPart::Train)],
         super::import_export::SplitArg::Test => vec![Some(SplitPart::Test)],

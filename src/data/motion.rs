@@ -1,8 +1,7 @@
-//! Grasp holds found from the hand's motion, for labelling the grasps of
-//! gloves with no contact sensors (the recipe's bootstrap labels them so
-//! instead of starting flat), and usable for grasps that no contact sensor
-//! sees (an adduction grip holds a card between two fingers, away from every
-//! fingertip).
+//! Grasp holds found from the hand's motion: where a glove has no contact
+//! sensors, recognised grasp starts move to the onset of a hold
+//! (`pipeline::snap`). (Labelling grasps from holds for the bootstrap was
+//! measured and left out: see `pipeline::recipe::resolve_start`.)
 //!
 //! A grasp's hold is the hand standing still in a posture away from its rest
 //! posture: the fingers close on the object (motion), stay (the hold), and
@@ -22,10 +21,8 @@
 //!   [`MotionParams::min_hold_s`], runs closer than [`MotionParams::merge_s`]
 //!   joined.
 
-use super::contacts::{grasp_entries, label_contacts, Contact, ContactParams};
 use super::demonstration::RawFrames;
 use super::profile::{DeviceProfile, SensorMask, Unit};
-use crate::model::{ClassInventory, ClassRole, Segment};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -71,20 +68,6 @@ pub enum MotionError {
     /// The hand never moved.
     #[error("the hand does not move in this recording")]
     NoMotion,
-    /// The transcription has no grasp.
-    #[error("the transcription has no grasp")]
-    NoGrasps,
-    /// Fewer holds than grasps the contacts left unlabelled.
-    #[error("found {found} still postures away from rest for the {needed} grasps without contact")]
-    TooFewHolds {
-        /// Holds found (outside the contacts).
-        found: usize,
-        /// Grasps left.
-        needed: usize,
-    },
-    /// The segments could not be made from the spans.
-    #[error("{0}")]
-    Labels(String),
 }
 
 /// A hold found, in frames (inclusive) and recorded seconds.
@@ -254,46 +237,6 @@ pub fn holds(
         .collect())
 }
 
-/// Reference segments for a recording whose contacts labelled only some of
-/// its grasps (or none: `contacts` empty, a glove without contact sensors):
-/// the contacts keep their grasps, and the strongest holds that overlap no
-/// contact take the grasps left, all in time order, segmented as
-/// [`label_contacts`] does (the release after each grasp, garbage between,
-/// silence at the ends).
-#[allow(clippy::too_many_arguments)]
-pub fn reference_from_motion(
-    raw: &RawFrames,
-    timestamps: &[f64],
-    transcription: &[String],
-    profile: &DeviceProfile,
-    mask: &SensorMask,
-    inventory: &ClassInventory,
-    contacts: &[Contact],
-    p: &MotionParams,
-    cp: &ContactParams,
-) -> Result<Vec<Segment>, MotionError> {
-    let grasps = grasp_entries(transcription, inventory);
-    if grasps.is_empty() {
-        return Err(MotionError::NoGrasps);
-    }
-    let found = holds(raw, timestamps, profile, mask, p)?;
-    let needed = grasps.len().saturating_sub(contacts.len());
-    let mut free: Vec<&Hold> =
-        found.iter().filter(|h| !contacts.iter().any(|c| c.first <= h.last && h.first <= c.last)).collect();
-    if free.len() < needed {
-        return Err(MotionError::TooFewHolds { found: free.len(), needed });
-    }
-    free.sort_by(|a, b| b.strength.total_cmp(&a.strength));
-    free.truncate(needed);
-    let mut spans: Vec<(usize, usize)> = contacts.iter().map(|c| (c.first, c.last)).collect();
-    spans.extend(free.iter().map(|h| (h.first, h.last)));
-    spans.sort_unstable();
-    let period = super::timing::median_period(timestamps).ok_or(MotionError::TooShort)?;
-    let sil = inventory.first_with_role(ClassRole::Silence).unwrap_or("SIL").to_string();
-    let garbage = inventory.first_with_role(ClassRole::Garbage).unwrap_or("GARBAGE").to_string();
-    label_contacts(&spans, &grasps, timestamps, period, (&sil, &garbage), cp).map_err(|e| MotionError::Labels(e.to_string()))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -347,31 +290,8 @@ mod tests {
     }
 
     #[test]
-    fn labels_the_grasps_in_order_with_releases() {
+    fn a_hand_that_never_moves_is_refused_with_a_reason() {
         let (raw, ts, profile) = recording();
-        let inv = ClassInventory::kamakura();
-        let tr: Vec<String> = ["SIL", "GARBAGE", "PoS", "RLS", "GARBAGE", "Add", "RLS", "GARBAGE", "SIL"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
-        let segs = reference_from_motion(
-            &raw,
-            &ts,
-            &tr,
-            &profile,
-            &SensorMask::none(),
-            &inv,
-            &[],
-            &MotionParams::default(),
-            &ContactParams::default(),
-        )
-        .expect("labels");
-        let grasps: Vec<&Segment> = segs.iter().filter(|s| s.label == "PoS" || s.label == "Add").collect();
-        assert_eq!(grasps.len(), 2);
-        assert_eq!(grasps[0].label, "PoS");
-        assert!((ts[grasps[1].start] - 4.0).abs() <= 0.1);
-        assert!(segs.iter().any(|s| s.label == "RLS"));
-        // A still hand (no motion at all) is refused with a reason.
         let still = RawFrames::new(raw.channels, vec![0.0; raw.data.len()]).expect("frames");
         let e = holds(&still, &ts, &profile, &SensorMask::none(), &MotionParams::default());
         assert_eq!(e, Err(MotionError::NoMotion));

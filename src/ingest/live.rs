@@ -20,7 +20,7 @@ use thiserror::Error;
 
 use super::lsl::{channels_of_xml, ChannelMeta, Inlet, Lsl, LslError, Outlet, StreamInfo};
 use crate::data::timing::{median_period, GAP_FACTOR};
-use crate::data::{Demonstration, DeviceProfile, RawFrames, Session};
+use crate::data::{Demonstration, DeviceProfile, RawFrames, Session, UserRecord};
 use crate::model::{ClassRole, Segment};
 use crate::pipeline::online::OnlineRecognizer;
 
@@ -468,6 +468,21 @@ pub fn to_demonstration(session: &Session, cap: &Capture, id: &str, user: &str, 
         truth: None,
         hypothesis: None,
     }
+}
+
+/// The user to add with a live recording: none when the session knows
+/// `user`, else a new one described as recorded live.
+pub fn new_users(session: &Session, user: &str) -> Vec<UserRecord> {
+    if session.user(user).is_some() {
+        return Vec::new();
+    }
+    vec![UserRecord {
+        id: user.to_string(),
+        description: "recorded live".into(),
+        calibration: None,
+        calibration_poses: None,
+        hand_scale: None,
+    }]
 }
 
 /// A new demonstration id for `user`'s live recordings: `USER_live_N`
