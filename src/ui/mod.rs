@@ -91,6 +91,8 @@ pub enum StartWindow {
     Errors,
     /// The training window.
     Training,
+    /// The Record window (File > Record from LSL).
+    Record,
 }
 
 /// How the app starts besides its session: where the playhead is, the
@@ -319,6 +321,7 @@ impl GraspApp {
                 StartWindow::Help => self.apply(crate::app::ViewCommand::ToggleHelp),
                 StartWindow::Errors => self.apply(crate::app::InspectCommand::ToggleWindow),
                 StartWindow::Training => self.apply(crate::app::TrainingCommand::ToggleWindow),
+                StartWindow::Record => self.windows.record.open = true,
             }
         }
     }
