@@ -87,6 +87,22 @@ fn unsupervised_adaptation_reports_rejected_segments() {
     let session = Session::load(dir.path()).expect("loads");
     let a = TrainedModels::from_session(&session, "un").expect("stored").spec.adapted.expect("recorded");
     assert!(a.unsupervised && a.confidence == Some(0.0));
+    // Unsupervised, the default is one offset per joint angle shared by all
+    // models (MLLR of the bias), said in the output and stored.
+    assert!(r.stdout.contains("method: mllr (bias)"), "{}", r.stdout);
+    assert_eq!(a.method, grasplab::model::adapt::Method::Mllr);
+    assert_eq!(a.mllr, Some(grasplab::pipeline::adapt::MllrShape::Bias));
+    let r = grasplab(["info", "--session", &path]);
+    assert!(r.stdout.contains("(mllr (bias), unsupervised, 2 demonstrations)"), "{}", r.stdout);
+    // Asked for, MAP still runs unsupervised; and another shape by name.
+    let mut args = vec!["adapt", "--session", &path, "--models", "m", "--user", "User2", "--demos", "2"];
+    args.extend(["--unsupervised", "--confidence", "0", "--method", "map", "--name", "un-map"]);
+    let r = grasplab(args);
+    assert!(r.ok && r.stdout.contains("method: map\n"), "{} {}", r.stdout, r.stderr);
+    let mut args = vec!["adapt", "--session", &path, "--models", "m", "--user", "User2", "--demos", "2"];
+    args.extend(["--method", "mllr", "--mllr", "diagonal", "--name", "diag"]);
+    let r = grasplab(args);
+    assert!(r.ok && r.stdout.contains("method: mllr (diagonal)"), "{} {}", r.stdout, r.stderr);
     // --confidence needs --unsupervised.
     let r =
         grasplab(["adapt", "--session", &path, "--user", "User2", "--models", "m", "--confidence", "1", "--name", "x"]);

@@ -4,7 +4,7 @@
 
 use crate::data::Session;
 use crate::model::adapt::Method;
-use crate::pipeline::adapt::{self, AdaptOptions, Supervision};
+use crate::pipeline::adapt::{self, AdaptOptions, MllrShape, Supervision};
 use crate::pipeline::TrainedModels;
 use anyhow::{bail, Result};
 use std::path::PathBuf;
@@ -21,6 +21,30 @@ pub enum MethodChoice {
     /// MLLR, then MAP with the MLLR-adapted models as the prior (MAP only
     /// when the data are too few for MLLR).
     Both,
+}
+
+/// The MLLR transform shapes on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ShapeChoice {
+    /// One block per feature block (angles, deltas, pads, their maximum).
+    PerBlock,
+    /// A full matrix.
+    Full,
+    /// A gain and an offset per feature, one global transform.
+    Diagonal,
+    /// An offset per joint angle, one global transform.
+    Bias,
+}
+
+impl From<ShapeChoice> for MllrShape {
+    fn from(c: ShapeChoice) -> Self {
+        match c {
+            ShapeChoice::PerBlock => MllrShape::PerBlock,
+            ShapeChoice::Full => MllrShape::Full,
+            ShapeChoice::Diagonal => MllrShape::Diagonal,
+            ShapeChoice::Bias => MllrShape::Bias,
+        }
+    }
 }
 
 impl From<MethodChoice> for Method {
@@ -52,9 +76,11 @@ pub struct AdaptArgs {
     /// Adapt from these demonstrations (repeat the flag); all must be the user's.
     #[arg(long, value_name = "ID")]
     pub demo: Vec<String>,
-    /// The adaptation method.
-    #[arg(long, value_enum, default_value = "map")]
-    pub method: MethodChoice,
+    /// The adaptation method (default: map supervised; unsupervised, mllr
+    /// with `--mllr bias`, the one that does not let recognition errors
+    /// teach single models the wrong thing).
+    #[arg(long, value_enum)]
+    pub method: Option<MethodChoice>,
     /// MAP's prior weight tau in frames (HTK's default 20): larger keeps the
     /// models nearer the trained set.
     #[arg(long, default_value_t = 20.0)]
@@ -67,9 +93,14 @@ pub struct AdaptArgs {
     /// by at least this many nats per frame more than any other model.
     #[arg(long, value_name = "X", requires = "unsupervised", allow_hyphen_values = true)]
     pub confidence: Option<f64>,
-    /// MLLR with a full matrix instead of one block per feature block
-    /// (angles, deltas, pads, their maximum).
-    #[arg(long)]
+    /// The shape of MLLR's transform: per-block (one matrix block per feature
+    /// block, a regression tree; the default supervised), full, diagonal (a
+    /// gain and an offset per feature, global) or bias (an offset per joint
+    /// angle shared by every model; the default unsupervised).
+    #[arg(long, value_enum, value_name = "SHAPE")]
+    pub mllr: Option<ShapeChoice>,
+    /// The same as `--mllr full` (kept for older scripts).
+    #[arg(long, hide = true, conflicts_with = "mllr")]
     pub mllr_full: bool,
     /// The name of the adapted model set (stored in the session).
     #[arg(long)]
@@ -116,15 +147,21 @@ pub fn run(a: &AdaptArgs) -> Result<()> {
     } else {
         adapt::user_demos(&session, &a.user, &a.demo)?
     };
+    let supervision = if a.unsupervised {
+        Supervision::Unsupervised { confidence: a.confidence.unwrap_or(adapt::DEFAULT_CONFIDENCE) }
+    } else {
+        Supervision::Supervised
+    };
+    let defaults = AdaptOptions::for_supervision(supervision);
     let opts = AdaptOptions {
-        method: a.method.into(),
+        method: a.method.map_or(defaults.method, Method::from),
         tau: a.tau,
-        supervision: if a.unsupervised {
-            Supervision::Unsupervised { confidence: a.confidence.unwrap_or(adapt::DEFAULT_CONFIDENCE) }
-        } else {
-            Supervision::Supervised
+        mllr: match (a.mllr, a.mllr_full) {
+            (Some(s), _) => s.into(),
+            (None, true) => MllrShape::Full,
+            (None, false) => defaults.mllr,
         },
-        per_block_mllr: !a.mllr_full,
+        ..defaults
     };
     let classes = session.inventory.classes.len() as u64 + 3;
     crate::data::store::preflight::check_writable(
@@ -136,7 +173,7 @@ pub fn run(a: &AdaptArgs) -> Result<()> {
         "adapting {:?} to {} by {} ({}) from {} demonstrations ({frames} frames)",
         a.models,
         a.user,
-        adapt::method_name(opts.method),
+        adapt::method_label(opts.method, opts.mllr),
         if a.unsupervised { "unsupervised" } else { "supervised" },
         demos.len()
     );
@@ -167,8 +204,12 @@ pub fn summary_text(s: &adapt::AdaptSummary) -> String {
     }
     out.push_str(&format!(
         "method: {}{}\n",
-        adapt::method_name(s.method),
-        if s.method != s.requested { format!(" (asked: {})", adapt::method_name(s.requested)) } else { String::new() }
+        adapt::method_label(s.method, s.mllr),
+        if s.method != s.requested {
+            format!(" (asked: {})", adapt::method_label(s.requested, s.mllr))
+        } else {
+            String::new()
+        }
     ));
     out.push_str(&format!(
         "log-likelihood per frame on the adaptation data: before {:.4}, after {:.4} ({:+.4})\n",
@@ -224,7 +265,13 @@ pub fn bench(a: &BenchAdaptArgs) -> Result<()> {
         a.repeat,
         rayon::current_num_threads()
     );
-    for method in [Method::Map, Method::Mllr, Method::Both] {
+    let shapes = [
+        (Method::Map, MllrShape::PerBlock),
+        (Method::Mllr, MllrShape::PerBlock),
+        (Method::Mllr, MllrShape::Bias),
+        (Method::Both, MllrShape::PerBlock),
+    ];
+    for (method, mllr) in shapes {
         for unsupervised in [false, true] {
             let opts = AdaptOptions {
                 method,
@@ -234,7 +281,7 @@ pub fn bench(a: &BenchAdaptArgs) -> Result<()> {
                 } else {
                     Supervision::Supervised
                 },
-                per_block_mllr: true,
+                mllr,
             };
             let mut times = Vec::with_capacity(a.repeat);
             for _ in 0..a.repeat {
@@ -244,8 +291,8 @@ pub fn bench(a: &BenchAdaptArgs) -> Result<()> {
             }
             times.sort_by(f64::total_cmp);
             println!(
-                "  {:<4} {:<12} {:.3} s",
-                adapt::method_name(method),
+                "  {:<16} {:<12} {:.3} s",
+                adapt::method_label(method, mllr),
                 if unsupervised { "unsupervised" } else { "supervised" },
                 times[times.len() / 2]
             );

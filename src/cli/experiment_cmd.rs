@@ -84,7 +84,9 @@ fn with_progress<R: serde::Serialize>(
 fn adaptation(a: &ExperimentArgs) -> Result<()> {
     use crate::experiment::adaptation::{markdown, run, AdaptationConfig};
     let mut cfg = if a.quick { AdaptationConfig::quick(a.seed) } else { AdaptationConfig::thesis(a.seed, a.all_users) };
-    cfg.per_block_mllr = !a.mllr_full;
+    if a.mllr_full {
+        cfg.mllr = crate::pipeline::adapt::MllrShape::Full;
+    }
     if let Some(c) = a.confidence {
         super::checks::finite("--confidence", c)?;
         cfg.confidence = c;

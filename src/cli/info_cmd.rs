@@ -218,11 +218,14 @@ pub fn config_summary(m: &ModelSetSummary) -> String {
         let demos = a.get("demos").and_then(Value::as_array).map_or(0, Vec::len);
         let how =
             if a.get("unsupervised").and_then(Value::as_bool) == Some(true) { "unsupervised" } else { "supervised" };
+        let method = match a.get("mllr").and_then(Value::as_str) {
+            Some(shape) => format!("{} ({shape})", field("method")),
+            None => field("method"),
+        };
         parts.push(format!(
-            "adapted from {:?} for {} ({}, {how}, {demos} demonstrations)",
+            "adapted from {:?} for {} ({method}, {how}, {demos} demonstrations)",
             field("base"),
             field("user"),
-            field("method")
         ));
     }
     if let Some(last) = m.report.get("iterations").and_then(Value::as_array).and_then(|v| v.last()) {

@@ -109,9 +109,7 @@ fn postures(raw: &RawFrames, profile: &DeviceProfile, mask: &SensorMask) -> Vec<
             Some((c, def.nominal_gain_per_raw()? * to_deg))
         })
         .collect();
-    (0..raw.len())
-        .map(|t| channels.iter().map(|&(c, g)| raw.get(t, c).map_or(f64::NAN, |r| r * g)).collect())
-        .collect()
+    (0..raw.len()).map(|t| channels.iter().map(|&(c, g)| raw.get(t, c).map_or(f64::NAN, |r| r * g)).collect()).collect()
 }
 
 /// The holds of a recording (see the module documentation), in time order.
@@ -182,12 +180,8 @@ pub fn holds(
             if dt <= 0.0 {
                 return f64::NAN;
             }
-            let d2: f64 = smoothed[b]
-                .iter()
-                .zip(&smoothed[a])
-                .map(|(u, v)| (u - v) * (u - v))
-                .filter(|v| v.is_finite())
-                .sum();
+            let d2: f64 =
+                smoothed[b].iter().zip(&smoothed[a]).map(|(u, v)| (u - v) * (u - v)).filter(|v| v.is_finite()).sum();
             d2.sqrt() / dt
         })
         .collect();

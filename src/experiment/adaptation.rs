@@ -14,7 +14,7 @@ use crate::data::{Demonstration, Session};
 use crate::model::adapt::Method;
 use crate::model::train::Control;
 use crate::model::TopologyConfig;
-use crate::pipeline::adapt::{self, AdaptOptions, Supervision};
+use crate::pipeline::adapt::{self, AdaptOptions, MllrShape, Supervision};
 use crate::pipeline::{self, TrainSpec, TrainedModels};
 use crate::sim::{simulate_session, CorpusConfig};
 use anyhow::Result;
@@ -38,8 +38,8 @@ pub struct AdaptationConfig {
     pub confidence: f64,
     /// The training configuration of every system.
     pub spec: TrainSpec,
-    /// MLLR block-diagonal per feature block (see [`AdaptOptions`]).
-    pub per_block_mllr: bool,
+    /// The shape of MLLR's transform.
+    pub mllr: MllrShape,
 }
 
 impl AdaptationConfig {
@@ -54,7 +54,7 @@ impl AdaptationConfig {
             tau: 20.0,
             confidence: adapt::DEFAULT_CONFIDENCE,
             spec: TrainSpec::thesis(),
-            per_block_mllr: true,
+            mllr: MllrShape::PerBlock,
         }
     }
 
@@ -84,6 +84,8 @@ pub struct Cell {
     pub demos: usize,
     /// MAP or MLLR.
     pub method: Method,
+    /// MLLR's shape (per-block for MAP, which has none).
+    pub shape: MllrShape,
     /// Unsupervised.
     pub unsupervised: bool,
     /// Accuracy on the target's test split, percent; `None` when the
@@ -129,13 +131,18 @@ impl UserResult {
     }
 
     /// The accuracy of one cell.
-    pub fn accuracy(&self, demos: usize, method: Method, unsupervised: bool) -> Option<f64> {
+    pub fn accuracy(&self, demos: usize, column: &Column) -> Option<f64> {
         if demos == 0 {
             return Some(self.without);
         }
         self.cells
             .iter()
-            .find(|c| c.demos == demos && c.method == method && c.unsupervised == unsupervised)
+            .find(|c| {
+                c.demos == demos
+                    && c.method == column.method
+                    && c.shape == column.shape
+                    && c.unsupervised == column.unsupervised
+            })
             .and_then(|c| c.accuracy)
     }
 }
@@ -151,8 +158,8 @@ pub struct AdaptationReport {
     pub tau: f64,
     /// Confidence threshold.
     pub confidence: f64,
-    /// MLLR block-diagonal per feature block.
-    pub per_block_mllr: bool,
+    /// The shape of MLLR's transform in the MLLR columns.
+    pub mllr: MllrShape,
     /// Wall-clock seconds of the whole run.
     pub seconds: f64,
     /// Worker threads.
@@ -167,9 +174,49 @@ fn accuracy(s: &Session, tm: &TrainedModels, test: &[&Demonstration]) -> Result<
     Ok(adapt::evaluate_on(s, tm, test)?.counts.acc())
 }
 
-/// The methods of the table, in column order.
-pub const COLUMNS: [(Method, bool); 4] =
-    [(Method::Map, false), (Method::Map, true), (Method::Mllr, false), (Method::Mllr, true)];
+/// One column of the table: a method, MLLR's shape and the supervision.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Column {
+    /// MAP or MLLR.
+    pub method: Method,
+    /// MLLR's shape.
+    pub shape: MllrShape,
+    /// Unsupervised.
+    pub unsupervised: bool,
+}
+
+impl Column {
+    /// The column's heading ("MLLR (bias) unsupervised").
+    pub fn heading(&self) -> String {
+        let m = match self.method {
+            Method::Map => "MAP".to_string(),
+            _ => format!("MLLR ({})", self.shape.name()),
+        };
+        format!("{m} {}", if self.unsupervised { "unsupervised" } else { "supervised" })
+    }
+
+    /// The column's short name ("mllr-bias unsup").
+    pub fn short(&self) -> String {
+        let m = match self.method {
+            Method::Map => "map".to_string(),
+            _ => format!("mllr-{}", self.shape.name()),
+        };
+        format!("{m} {}", if self.unsupervised { "unsup" } else { "sup" })
+    }
+}
+
+/// The table's columns: MAP, MLLR of the configured shape and MLLR of the
+/// bias (the unsupervised default), each supervised and unsupervised.
+pub fn columns(mllr: MllrShape) -> Vec<Column> {
+    let mut shapes = vec![(Method::Map, MllrShape::PerBlock), (Method::Mllr, mllr)];
+    if mllr != MllrShape::Bias {
+        shapes.push((Method::Mllr, MllrShape::Bias));
+    }
+    shapes
+        .into_iter()
+        .flat_map(|(method, shape)| [false, true].map(|unsupervised| Column { method, shape, unsupervised }))
+        .collect()
+}
 
 /// Runs the experiment. `tick` is called after each training run and each user.
 pub fn run(cfg: &AdaptationConfig, tick: &(dyn Fn(&str) + Sync)) -> Result<AdaptationReport> {
@@ -195,7 +242,8 @@ pub fn run(cfg: &AdaptationConfig, tick: &(dyn Fn(&str) + Sync)) -> Result<Adapt
             let mut cells = Vec::new();
             for &n in cfg.counts.iter().filter(|&&n| n > 0) {
                 let demos = adapt::first_training_demos(&session, user, n);
-                for (method, unsupervised) in COLUMNS {
+                for col in columns(cfg.mllr) {
+                    let Column { method, shape, unsupervised } = col;
                     let opts = AdaptOptions {
                         method,
                         tau: cfg.tau,
@@ -204,7 +252,7 @@ pub fn run(cfg: &AdaptationConfig, tick: &(dyn Fn(&str) + Sync)) -> Result<Adapt
                         } else {
                             Supervision::Supervised
                         },
-                        per_block_mllr: cfg.per_block_mllr,
+                        mllr: shape,
                     };
                     let t = Instant::now();
                     let result = adapt::adapt_to_user(&session, &without, user, &demos, &opts, "adapted");
@@ -214,6 +262,7 @@ pub fn run(cfg: &AdaptationConfig, tick: &(dyn Fn(&str) + Sync)) -> Result<Adapt
                         Ok(a) => Cell {
                             demos: n,
                             method,
+                            shape,
                             unsupervised,
                             accuracy: Some(accuracy(&session, &a.models, &test)?),
                             error: None,
@@ -225,6 +274,7 @@ pub fn run(cfg: &AdaptationConfig, tick: &(dyn Fn(&str) + Sync)) -> Result<Adapt
                         Err(e) => Cell {
                             demos: n,
                             method,
+                            shape,
                             unsupervised,
                             accuracy: None,
                             error: Some(format!("{e:#}")),
@@ -252,7 +302,7 @@ pub fn run(cfg: &AdaptationConfig, tick: &(dyn Fn(&str) + Sync)) -> Result<Adapt
         counts: cfg.counts.clone(),
         tau: cfg.tau,
         confidence: cfg.confidence,
-        per_block_mllr: cfg.per_block_mllr,
+        mllr: cfg.mllr,
         seconds: start.elapsed().as_secs_f64(),
         threads: rayon::current_num_threads(),
     })
@@ -270,7 +320,7 @@ pub fn markdown(r: &AdaptationReport) -> String {
         "## Adapting the multi-user system to a new user (MAP tau {}, unsupervised confidence {} nats/frame, MLLR {})\n",
         r.tau,
         r.confidence,
-        if r.per_block_mllr { "block-diagonal per feature block" } else { "full matrix" }
+        r.mllr.name()
     );
     for u in &r.users {
         let _ = writeln!(s, "### {} (grasp accuracy % on {}'s test split)\n", u.user, u.user);
@@ -279,63 +329,64 @@ pub fn markdown(r: &AdaptationReport) -> String {
             "multi-user without {}: {:.1}; single-user {}: {:.1}; multi-user with {}'s training data: {:.1}\n",
             u.user, u.without, u.user, u.single, u.user, u.with
         );
-        let _ =
-            writeln!(s, "| demonstrations | MAP supervised | MAP unsupervised | MLLR supervised | MLLR unsupervised |");
-        let _ = writeln!(s, "|---:|---:|---:|---:|---:|");
+        let cols = columns(r.mllr);
+        let heads: Vec<String> = cols.iter().map(Column::heading).collect();
+        let _ = writeln!(s, "| demonstrations | {} |", heads.join(" | "));
+        let _ = writeln!(s, "|---:|{}", "---:|".repeat(cols.len()));
         for &n in &r.counts {
-            let cols: Vec<String> = COLUMNS.iter().map(|&(m, un)| pct(u.accuracy(n, m, un))).collect();
-            let _ = writeln!(s, "| {n} | {} |", cols.join(" | "));
+            let cells: Vec<String> = cols.iter().map(|c| pct(u.accuracy(n, c))).collect();
+            let _ = writeln!(s, "| {n} | {} |", cells.join(" | "));
         }
         let _ = writeln!(s);
         if r.counts.contains(&5) {
-            let closed: Vec<String> = COLUMNS
+            let closed: Vec<String> = cols
                 .iter()
-                .map(|&(m, un)| {
-                    let name = format!("{} {}", adapt::method_name(m), if un { "unsup" } else { "sup" });
-                    match u.accuracy(5, m, un) {
-                        Some(a) => format!("{name} {:.0} %", 100.0 * u.gap_closed(a)),
-                        None => format!("{name} refused"),
-                    }
+                .map(|c| match u.accuracy(5, c) {
+                    Some(a) => format!("{} {:.0} %", c.short(), 100.0 * u.gap_closed(a)),
+                    None => format!("{} refused", c.short()),
                 })
                 .collect();
             let _ = writeln!(s, "gap closed with 5 demonstrations: {}", closed.join(", "));
-            let times: Vec<String> = u
-                .cells
+            let times: Vec<String> = cols
                 .iter()
-                .filter(|c| c.demos == 5)
-                .map(|c| {
-                    format!(
-                        "{} {} {:.3} s",
-                        adapt::method_name(c.method),
-                        if c.unsupervised { "unsup" } else { "sup" },
-                        c.seconds
-                    )
+                .filter_map(|col| {
+                    u.cells
+                        .iter()
+                        .find(|c| {
+                            c.demos == 5
+                                && c.method == col.method
+                                && c.shape == col.shape
+                                && c.unsupervised == col.unsupervised
+                        })
+                        .map(|c| format!("{} {:.3} s", col.short(), c.seconds))
                 })
                 .collect();
             let _ = writeln!(s, "adaptation time from 5 demonstrations: {}", times.join(", "));
         }
-        let worst_unsup = r
-            .counts
+        let worst: Vec<String> = cols
             .iter()
-            .filter(|&&n| n > 0)
-            .flat_map(|&n| [Method::Map, Method::Mllr].map(|m| u.accuracy(n, m, true)))
-            .flatten()
-            .map(|a| a - u.without)
-            .fold(f64::INFINITY, f64::min);
-        if worst_unsup.is_finite() {
-            let _ = writeln!(s, "unsupervised, worst change from the unadapted system: {worst_unsup:+.1} points");
+            .filter(|c| c.unsupervised)
+            .filter_map(|c| {
+                let w = r
+                    .counts
+                    .iter()
+                    .filter(|&&n| n > 0)
+                    .filter_map(|&n| u.accuracy(n, c))
+                    .map(|a| a - u.without)
+                    .fold(f64::INFINITY, f64::min);
+                w.is_finite().then(|| format!("{} {w:+.1}", c.short()))
+            })
+            .collect();
+        if !worst.is_empty() {
+            let _ = writeln!(s, "unsupervised, worst change from the unadapted system (points): {}", worst.join(", "));
         }
         let refused: Vec<String> = u
             .cells
             .iter()
             .filter_map(|c| {
                 c.error.as_ref().map(|e| {
-                    format!(
-                        "{} {} {} demos: {e}",
-                        adapt::method_name(c.method),
-                        if c.unsupervised { "unsup" } else { "sup" },
-                        c.demos
-                    )
+                    let col = Column { method: c.method, shape: c.shape, unsupervised: c.unsupervised };
+                    format!("{} {} demos: {e}", col.short(), c.demos)
                 })
             })
             .collect();
@@ -425,13 +476,14 @@ mod tests {
         assert_eq!(r.users.len(), 1);
         let u = &r.users[0];
         assert_eq!(u.user, "User4");
-        // Counts 1 and 3, four columns each.
-        assert_eq!(u.cells.len(), 8);
+        // Counts 1 and 3, six columns each (MAP, MLLR per block, MLLR of the bias).
+        assert_eq!(u.cells.len(), 12);
         for c in &u.cells {
             assert!(c.accuracy.is_some() || c.error.is_some());
             assert!(c.frames_used <= c.frames);
         }
         let text = markdown(&r);
         assert!(text.contains("| 3 |") && text.contains("MAP unsupervised"), "{text}");
+        assert!(text.contains("MLLR (bias) unsupervised") && text.contains("mllr-bias unsup"), "{text}");
     }
 }

@@ -85,6 +85,26 @@ pub struct MllrConfig {
     pub blocks: Option<Vec<usize>>,
     /// Estimate the bias `b` (HADAPT:USEBIAS; HTK's default true).
     pub bias: bool,
+    /// Estimate the bias only, `A` held at the identity: one offset per
+    /// feature shared by every Gaussian of a class. The thesis (6.3) names a
+    /// user's hand shape as "a constant bias in the input features"; this is
+    /// that model, with `d` parameters per transform instead of `d (d + 1)`,
+    /// so a few hundred frames determine it and every model moves together
+    /// (which keeps models seen in the adaptation data from outscoring the
+    /// ones not seen). Needs `bias`.
+    #[serde(default)]
+    pub bias_only: bool,
+    /// With `bias_only`: a prior weight in frames pulling the offset toward
+    /// zero, the MAP estimate under a zero-mean prior worth that many frames
+    /// of the node's average precision: the offset found from `N` frames of
+    /// occupancy is scaled by `N / (N + bias_prior)`. 0: the ML offset.
+    #[serde(default)]
+    pub bias_prior: f64,
+    /// Per feature: whether the transforms change it; the others keep the
+    /// identity's row (`None`: all). A sensor offset moves joint angles but
+    /// cancels in their deltas, and glued pads have none.
+    #[serde(default)]
+    pub dims: Option<Vec<bool>>,
     /// Passes of re-alignment and re-estimation. Every pass estimates the
     /// transforms from the original means, aligning with the models the
     /// previous pass adapted.
@@ -96,7 +116,16 @@ impl Default for MllrConfig {
     /// with bias, one pass. With little data the tree falls back to a global
     /// transform by itself.
     fn default() -> Self {
-        Self { classes: 8, min_occupancy: 1000.0, blocks: None, bias: true, passes: 1 }
+        Self {
+            classes: 8,
+            min_occupancy: 1000.0,
+            blocks: None,
+            bias: true,
+            bias_only: false,
+            bias_prior: 0.0,
+            dims: None,
+            passes: 1,
+        }
     }
 }
 
@@ -643,6 +672,20 @@ fn check_config(set: &ModelSet, cfg: &AdaptConfig) -> Result<(), AdaptError> {
         if !(cfg.mllr.min_occupancy.is_finite() && cfg.mllr.min_occupancy >= 0.0) {
             return bad(format!("MLLR occupancy threshold must be >= 0, not {}", cfg.mllr.min_occupancy));
         }
+        if !(cfg.mllr.bias_prior.is_finite() && cfg.mllr.bias_prior >= 0.0) {
+            return bad(format!(
+                "the MLLR bias prior must be a finite number of frames >= 0, not {}",
+                cfg.mllr.bias_prior
+            ));
+        }
+        if cfg.mllr.bias_only && !cfg.mllr.bias {
+            return bad("an MLLR transform of the bias only needs the bias estimated (bias: true)".to_string());
+        }
+        if let Some(m) = &cfg.mllr.dims {
+            if m.len() != set.dim() {
+                return bad(format!("MLLR names {} features to adapt, the models have {}", m.len(), set.dim()));
+            }
+        }
         if let Some(b) = &cfg.mllr.blocks {
             if b.contains(&0) || b.iter().sum::<usize>() != set.dim() {
                 return bad(format!(
@@ -735,12 +778,17 @@ pub fn estimate_mllr(
         let members: Vec<usize> = tree.nodes[node].gaussians.iter().filter_map(index).collect();
         let mut w = MllrTransform::identity(d);
         for i in 0..d {
+            if cfg.dims.as_ref().is_some_and(|m| !m[i]) {
+                continue;
+            }
             let (b0, b1) = block_of[i];
             let mut cols: Vec<usize> = Vec::with_capacity(b1 - b0 + 1);
             if cfg.bias {
                 cols.push(0);
             }
-            cols.extend(b0 + 1..b1 + 1);
+            if !cfg.bias_only {
+                cols.extend(b0 + 1..b1 + 1);
+            }
             let c = cols.len();
             let mut g_mat = DMatrix::<f64>::zeros(c, c);
             let mut k = DVector::<f64>::zeros(c);
@@ -752,21 +800,33 @@ pub fn estimate_mllr(
                 let gauss = gaussian(prior, &ids[gi]);
                 let iv = gauss.inv_var()[i];
                 let xi: Vec<f64> = cols.iter().map(|&col| if col == 0 { 1.0 } else { gauss.mean()[col - 1] }).collect();
+                // The part of the mean the row does not estimate: with the
+                // bias only, the identity's `μ_i` stays, so only the rest of
+                // the observation is left to explain.
+                let fixed = if cfg.bias_only { occ * gauss.mean()[i] } else { 0.0 };
                 for a in 0..c {
-                    k[a] += iv * sx[i] * xi[a];
+                    k[a] += iv * (sx[i] - fixed) * xi[a];
                     for b in 0..c {
                         g_mat[(a, b)] += iv * occ * xi[a] * xi[b];
                     }
                 }
             }
+            // The identity's entries among the estimated columns (none with
+            // the bias only: the identity's 1 is held fixed above).
             let w0 = DVector::from_iterator(c, cols.iter().map(|&col| if col == i + 1 { 1.0 } else { 0.0 }));
             let rhs = &k - &g_mat * &w0;
             let svd = g_mat.svd(true, true);
             let eps = svd.singular_values.max() * 1e-10;
             if let Ok(delta) = svd.solve(&rhs, eps.max(f64::MIN_POSITIVE)) {
                 if delta.iter().all(|v| v.is_finite()) {
+                    // The zero-mean prior of a bias-only transform (see `bias_prior`).
+                    let shrink = if cfg.bias_only && cfg.bias_prior > 0.0 {
+                        node_occ[node] / (node_occ[node] + cfg.bias_prior)
+                    } else {
+                        1.0
+                    };
                     for (a, &col) in cols.iter().enumerate() {
-                        w.w[(i, col)] = w0[a] + delta[a];
+                        w.w[(i, col)] = w0[a] + shrink * delta[a];
                     }
                 }
             }
@@ -1090,6 +1150,44 @@ mod tests {
         let out = adapt(&set, &ex, &TranscriptionPrep::none(), &diag).unwrap();
         let am = out.mllr.unwrap().transforms[0].transform.matrix();
         assert_eq!((am[(0, 1)], am[(1, 0)]), (0.0, 0.0));
+    }
+
+    /// The bias-only transform worked by hand: two one-state models with
+    /// means 0 and 10 (variances 1 and 4) and data 2 above the first, 1
+    /// above the second. With A = I the offset is the precision-weighted mean
+    /// residual: per frame (1·2 + ¼·1) / (1 + ¼) = 1.8 with equal frame
+    /// counts; every mean moves by it, A stays the identity.
+    #[test]
+    fn a_bias_only_transform_is_the_precision_weighted_residual() {
+        let mut set = one_state_set(&[vec![0.0], vec![10.0]], 1.0);
+        set.models[1].states[0].components[0].set_var(vec![4.0]);
+        let o0 = ObsMatrix::from_rows(&[vec![1.0], vec![3.0]]).unwrap();
+        let o1 = ObsMatrix::from_rows(&[vec![10.0], vec![12.0]]).unwrap();
+        let (l0, l1) = (vec!["M0".to_string()], vec!["M1".to_string()]);
+        let ex = [
+            AdaptExample::from(Example { id: "a", obs: &o0, labels: &l0, segments: None }),
+            AdaptExample::from(Example { id: "b", obs: &o1, labels: &l1, segments: None }),
+        ];
+        let cfg = AdaptConfig {
+            method: Method::Mllr,
+            mllr: MllrConfig { classes: 1, min_occupancy: 1.0, bias_only: true, ..Default::default() },
+            ..Default::default()
+        };
+        let out = adapt(&set, &ex, &TranscriptionPrep::none(), &cfg).unwrap();
+        let xf = &out.mllr.as_ref().unwrap().transforms[0].transform;
+        assert!((xf.bias()[0] - 1.8).abs() < 1e-12, "{:?}", xf.bias());
+        assert_eq!(xf.matrix()[(0, 0)], 1.0);
+        let m0 = out.models.models[0].states[0].components[0].mean()[0];
+        let m1 = out.models.models[1].states[0].components[0].mean()[0];
+        assert!((m0 - 1.8).abs() < 1e-12 && (m1 - 11.8).abs() < 1e-12, "{m0} {m1}");
+        // A prior of 4 frames against the 4 frames of data halves the offset.
+        let prior = AdaptConfig { mllr: MllrConfig { bias_prior: 4.0, ..cfg.mllr.clone() }, ..cfg.clone() };
+        let out = adapt(&set, &ex, &TranscriptionPrep::none(), &prior).unwrap();
+        let b = out.mllr.as_ref().unwrap().transforms[0].transform.bias()[0];
+        assert!((b - 0.9).abs() < 1e-12, "{b}");
+        // Without the bias there is nothing to estimate: refused.
+        let nb = AdaptConfig { mllr: MllrConfig { bias: false, ..cfg.mllr.clone() }, ..cfg };
+        assert!(matches!(adapt(&set, &ex, &TranscriptionPrep::none(), &nb), Err(AdaptError::Config(_))));
     }
 
     /// Two far-apart groups of Gaussians: a two-class tree separates them;

@@ -17,7 +17,7 @@
 //!   speaker-independent prior instead of drifting.
 
 use super::{features_of, network, TrainedModels};
-use crate::data::{Demonstration, Session};
+use crate::data::{Demonstration, FeatureBlock, Session};
 use crate::model::adapt::{adapt, AdaptConfig, AdaptError, AdaptExample, AdaptReport, MapConfig, Method, MllrConfig};
 use crate::model::decode::{decode, force_align};
 use crate::model::score::Evaluation;
@@ -54,6 +54,10 @@ pub struct Adaptation {
     pub method: Method,
     /// The MAP prior weight τ.
     pub tau: f64,
+    /// The shape of MLLR's transform (sets adapted before it was recorded:
+    /// `None`, per-block).
+    #[serde(default)]
+    pub mllr: Option<MllrShape>,
     /// The demonstrations adapted from, in order.
     pub demos: Vec<String>,
     /// Unsupervised: the recognition results were used, not the transcriptions.
@@ -85,12 +89,75 @@ pub struct AdaptOptions {
     pub tau: f64,
     /// Supervised or unsupervised.
     pub supervision: Supervision,
-    /// MLLR's matrix block-diagonal with one block per feature block (joint
-    /// angles, their deltas, pads, the pads' maximum: HADAPT:BLOCKSIZE per
-    /// stream) instead of full: a full matrix lets pad pressures follow joint
-    /// angles, which no hand does, and has more parameters to estimate.
-    pub per_block_mllr: bool,
+    /// The shape of MLLR's transform.
+    pub mllr: MllrShape,
 }
+
+/// The shape of an MLLR mean transform `μ' = A μ + b`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MllrShape {
+    /// `A` full: every feature may follow every other (HTK's default), a
+    /// transform per class of an 8-class regression tree.
+    Full,
+    /// `A` block-diagonal with one block per feature block (joint angles,
+    /// their deltas, pads, the pads' maximum: HADAPT:BLOCKSIZE per stream):
+    /// a full matrix lets pad pressures follow joint angles, which no hand
+    /// does. A transform per class of an 8-class tree.
+    PerBlock,
+    /// `A` diagonal: a gain and an offset per feature, one global transform
+    /// (`2 d` parameters). A user's glove fit changes each sensor's gain and
+    /// zero; this is that model.
+    Diagonal,
+    /// `A` = I: an offset per joint angle, one global transform
+    /// ([`MllrConfig::bias_only`]), the thesis's "constant bias in the input
+    /// features" (6.3) from a user's hand shape. Every model moves together;
+    /// deltas (where an offset cancels) and pads (glued in place) stay.
+    Bias,
+}
+
+impl MllrShape {
+    /// The shape's name as the command line spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            MllrShape::Full => "full",
+            MllrShape::PerBlock => "per-block",
+            MllrShape::Diagonal => "diagonal",
+            MllrShape::Bias => "bias",
+        }
+    }
+
+    /// The engine's MLLR configuration for this shape; `blocks` are the
+    /// feature blocks of the models (kind and size), when known.
+    fn config(self, blocks: Option<&[(FeatureBlock, usize)]>, dim: usize) -> MllrConfig {
+        let global = MllrConfig { classes: 1, min_occupancy: GLOBAL_MIN_OCCUPANCY, ..MllrConfig::default() };
+        let sizes = || blocks.filter(|b| b.len() > 1).map(|b| b.iter().map(|x| x.1).collect());
+        match self {
+            MllrShape::Full => MllrConfig::default(),
+            MllrShape::PerBlock => MllrConfig { blocks: sizes(), ..MllrConfig::default() },
+            MllrShape::Diagonal => MllrConfig { blocks: Some(vec![1; dim]), ..global },
+            MllrShape::Bias => {
+                // Only the joint angles take an offset (see `Bias`), when the
+                // features are known block by block and have angles.
+                let dims = blocks.filter(|b| b.iter().any(|x| x.0 == FeatureBlock::Ang)).map(|b| {
+                    b.iter().flat_map(|&(kind, n)| std::iter::repeat_n(kind == FeatureBlock::Ang, n)).collect()
+                });
+                MllrConfig { bias_only: true, bias_prior: BIAS_PRIOR, dims, ..global }
+            }
+        }
+    }
+}
+
+/// The prior weight (frames) pulling the bias transform's offsets toward
+/// zero ([`MllrConfig::bias_prior`]): from one demonstration's confident
+/// frames (a few hundred) the offset is a fraction of its ML estimate, from
+/// ten nearly all of it.
+pub const BIAS_PRIOR: f64 = 1000.0;
+
+/// The occupancy (frames) a global diagonal or bias transform needs: with
+/// `2` or `1` parameters per feature instead of HTK's `d + 1`, one second of
+/// data at 100 Hz determines them (HTK's 1000 frames are for full rows).
+pub const GLOBAL_MIN_OCCUPANCY: f64 = 100.0;
 
 impl Default for AdaptOptions {
     /// MAP with τ = 20, supervised: what suits a few demonstrations.
@@ -99,7 +166,24 @@ impl Default for AdaptOptions {
             method: Method::Map,
             tau: MapConfig::default().tau,
             supervision: Supervision::Supervised,
-            per_block_mllr: true,
+            mllr: MllrShape::PerBlock,
+        }
+    }
+}
+
+impl AdaptOptions {
+    /// The defaults for `supervision`: MAP supervised; unsupervised, MLLR of
+    /// the bias (an offset per joint angle shared by every model). MAP moves
+    /// each model by its own recognised frames, so a recognition error moves
+    /// the wrong model and the models the hypotheses miss fall behind the
+    /// ones they hit; a shared offset moves them all together. Measured with
+    /// `grasplab experiment adaptation --all-users` (README).
+    pub fn for_supervision(supervision: Supervision) -> Self {
+        match supervision {
+            Supervision::Supervised => Self::default(),
+            Supervision::Unsupervised { .. } => {
+                Self { method: Method::Mllr, mllr: MllrShape::Bias, supervision, ..Self::default() }
+            }
         }
     }
 }
@@ -130,6 +214,8 @@ pub struct AdaptSummary {
     pub requested: Method,
     /// The method that ran.
     pub method: Method,
+    /// The shape of MLLR's transform (when MLLR ran).
+    pub mllr: MllrShape,
     /// The demonstrations used.
     pub demos: Vec<String>,
     /// Frames of those demonstrations.
@@ -250,11 +336,12 @@ pub fn adapt_to_user(
             d.id
         );
     }
-    let blocks = opts.per_block_mllr.then(|| mllr_blocks(session, base)).flatten();
+    let blocks = feature_blocks(session, base);
+    let mllr = opts.mllr.config(blocks.as_deref(), base.models.dim());
     let cfg = |method: Method| AdaptConfig {
         method,
         map: MapConfig { tau: opts.tau, ..MapConfig::default() },
-        mllr: MllrConfig { blocks: blocks.clone(), ..MllrConfig::default() },
+        mllr: mllr.clone(),
         beam: base.spec.reest.beam,
     };
     let mut notes = Vec::new();
@@ -282,6 +369,7 @@ pub fn adapt_to_user(
         base: base.name.clone(),
         requested: opts.method,
         method,
+        mllr: opts.mllr,
         demos: demos.iter().map(|d| d.id.clone()).collect(),
         frames,
         frames_used: prep_frames,
@@ -299,6 +387,7 @@ pub fn adapt_to_user(
         base: base.name.clone(),
         method,
         tau: opts.tau,
+        mllr: (method != Method::Map).then_some(opts.mllr),
         demos: summary.demos.clone(),
         unsupervised: matches!(opts.supervision, Supervision::Unsupervised { .. }),
         confidence: match opts.supervision {
@@ -309,7 +398,7 @@ pub fn adapt_to_user(
     tm.report.notes.push(format!(
         "adapted from {:?} to user {user} by {} ({}) from {} demonstrations, {} of {} frames used",
         base.name,
-        method_name(method),
+        method_label(method, opts.mllr),
         if tm.spec.adapted.as_ref().is_some_and(|a| a.unsupervised) { "unsupervised" } else { "supervised" },
         summary.demos.len(),
         summary.frames_used,
@@ -319,27 +408,36 @@ pub fn adapt_to_user(
     Ok(UserAdaptation { models: tm, summary })
 }
 
-/// The dimensions of each feature block of the base set's features, when
-/// more than one block (and they add up to the models' dimension).
-fn mllr_blocks(session: &Session, base: &TrainedModels) -> Option<Vec<usize>> {
+/// Each feature block of the base set's features with its size, when they
+/// add up to the models' dimension (not so after a PCA/LDA transform).
+fn feature_blocks(session: &Session, base: &TrainedModels) -> Option<Vec<(FeatureBlock, usize)>> {
     let mask = base.spec.mask.as_ref().unwrap_or(&session.mask);
-    let sizes: Vec<usize> = base
+    let sizes: Vec<(FeatureBlock, usize)> = base
         .spec
         .features
         .blocks
         .iter()
         .map(|b| {
             let one = crate::data::FeatureConfig { blocks: vec![*b], ..base.spec.features.clone() };
-            crate::data::features::feature_names(&one, &session.profile, mask).len()
+            (*b, crate::data::features::feature_names(&one, &session.profile, mask).len())
         })
-        .filter(|&n| n > 0)
+        .filter(|&(_, n)| n > 0)
         .collect();
-    (sizes.len() > 1 && sizes.iter().sum::<usize>() == base.models.dim()).then_some(sizes)
+    (sizes.iter().map(|x| x.1).sum::<usize>() == base.models.dim()).then_some(sizes)
 }
 
 /// The feature blocks of a configuration ("Ang+Tac+TacMax").
 fn feature_label(c: &crate::data::FeatureConfig) -> String {
     c.blocks.iter().map(|b| format!("{b:?}")).collect::<Vec<_>>().join("+")
+}
+
+/// The method with MLLR's shape where it runs ("map", "mllr (bias)",
+/// "both (per-block)").
+pub fn method_label(m: Method, shape: MllrShape) -> String {
+    match m {
+        Method::Map => method_name(m).to_string(),
+        Method::Mllr | Method::Both => format!("{} ({})", method_name(m), shape.name()),
+    }
 }
 
 /// The method's name as the command line spells it.
@@ -547,6 +645,36 @@ mod tests {
         assert_eq!((rec.user.as_str(), rec.base.as_str(), rec.demos.len()), ("User2", "base", 2));
         assert_eq!(a.models.name, "u2");
         assert_ne!(a.models.models, tm.models);
+    }
+
+    /// The unsupervised default: one offset per joint angle, the same for
+    /// every Gaussian of every model (also those the hypotheses never
+    /// reached), pads and the pads' maximum untouched.
+    #[test]
+    fn the_unsupervised_default_moves_every_model_by_one_offset_of_the_angles() {
+        let (s, tm) = trained();
+        let demos = first_training_demos(&s, "User2", 2);
+        let opts = AdaptOptions::for_supervision(Supervision::Unsupervised { confidence: DEFAULT_CONFIDENCE });
+        assert_eq!((opts.method, opts.mllr), (Method::Mllr, MllrShape::Bias));
+        let a = adapt_to_user(&s, &tm, "User2", &demos, &opts, "u2").expect("adapt");
+        let blocks = feature_blocks(&s, &tm).expect("blocks");
+        let angles: usize = blocks.iter().filter(|b| b.0 == FeatureBlock::Ang).map(|b| b.1).sum();
+        assert!(angles > 0 && angles < tm.models.dim(), "{blocks:?}");
+        let offset = |m: usize, j: usize| -> Vec<f64> {
+            let g0 = &tm.models.models[m].states[j].components[0];
+            let g1 = &a.models.models.models[m].states[j].components[0];
+            g1.mean().iter().zip(g0.mean()).map(|(x, y)| x - y).collect()
+        };
+        let first = offset(0, 0);
+        assert!(first[..angles].iter().any(|v| v.abs() > 1e-9), "{first:?}");
+        assert!(first[angles..].iter().all(|v| *v == 0.0), "{first:?}");
+        for (m, model) in tm.models.models.iter().enumerate() {
+            for j in 0..model.states.len() {
+                let o = offset(m, j);
+                assert!(o.iter().zip(&first).all(|(x, y)| (x - y).abs() < 1e-9), "{} state {j}: {o:?}", model.name);
+            }
+        }
+        assert_eq!(a.models.spec.adapted.as_ref().and_then(|r| r.mllr), Some(MllrShape::Bias));
     }
 
     #[test]

@@ -588,7 +588,13 @@ fn realigned_start(
         .collect();
     let mut notes = start.notes.clone();
     notes.push(note);
-    Ok(Some(recipe::Start { mode: InitMode::Bootstrap, source: LabelSource::Realigned, made, note: start.note.clone(), notes }))
+    Ok(Some(recipe::Start {
+        mode: InitMode::Bootstrap,
+        source: LabelSource::Realigned,
+        made,
+        note: start.note.clone(),
+        notes,
+    }))
 }
 
 /// The grammar of a training run: the spec's when it has one (checked to name

@@ -141,7 +141,13 @@ const MIN_MIXED_SHARE: f64 = 0.25;
 /// Resolves the spec's initialisation for these training demonstrations.
 pub fn resolve_start(session: &Session, train: &[&Demonstration], spec: &TrainSpec) -> Start {
     let n = train.len().max(1);
-    let flat = |note: String| Start { mode: InitMode::Flat, source: LabelSource::None, made: Vec::new(), note, notes: Vec::new() };
+    let flat = |note: String| Start {
+        mode: InitMode::Flat,
+        source: LabelSource::None,
+        made: Vec::new(),
+        note,
+        notes: Vec::new(),
+    };
     match spec.init {
         InitMode::Flat => flat("flat start from transcriptions".into()),
         InitMode::Bootstrap => Start {

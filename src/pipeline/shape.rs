@@ -111,8 +111,7 @@ pub fn choose(
             let shape = Shape { states, mixtures };
             let mut candidate = with_shape(&base, shape);
             candidate.tune_penalty = false;
-            match train_shaped(session, &fit, &candidate, "shape-candidate", control, single.as_ref())
-            {
+            match train_shaped(session, &fit, &candidate, "shape-candidate", control, single.as_ref()) {
                 Ok((_, true, _)) => anyhow::bail!("training was cancelled while choosing the models' shape"),
                 Ok((mut tm, false, stage)) => {
                     if single.is_none() {

@@ -53,13 +53,13 @@ impl TrainedClasses {
                 && role(w[1]) == Some(ClassRole::Garbage)
                 && role(w[2]) == Some(ClassRole::Release)
         });
-        let silence_after_grasp = seq.windows(2).any(|w| {
-            role(w[0]) == Some(ClassRole::Grasp) && role(w[1]) == Some(ClassRole::Silence)
-        }) || seq.windows(3).any(|w| {
-            role(w[0]) == Some(ClassRole::Grasp)
-                && role(w[1]) == Some(ClassRole::Garbage)
-                && role(w[2]) == Some(ClassRole::Silence)
-        });
+        let silence_after_grasp =
+            seq.windows(2).any(|w| role(w[0]) == Some(ClassRole::Grasp) && role(w[1]) == Some(ClassRole::Silence))
+                || seq.windows(3).any(|w| {
+                    role(w[0]) == Some(ClassRole::Grasp)
+                        && role(w[1]) == Some(ClassRole::Garbage)
+                        && role(w[2]) == Some(ClassRole::Silence)
+                });
         let of = |role: ClassRole| -> Vec<String> {
             inv.classes
                 .iter()

@@ -23,7 +23,7 @@ use crate::data::{FeatureSet, SensorMask, Session};
 use crate::model::adapt::Method;
 use crate::model::score::Counts;
 use crate::model::{Topology, TopologyConfig};
-use crate::pipeline::adapt::{self as adaptation, AdaptOptions, Supervision};
+use crate::pipeline::adapt::{self as adaptation, AdaptOptions, MllrShape, Supervision};
 use crate::pipeline::{InitMode, TrainSpec};
 
 /// A model group's topology, as the form offers it.
@@ -249,6 +249,8 @@ pub struct AdaptForm {
     pub count: usize,
     /// MAP, MLLR or both.
     pub method: Method,
+    /// The shape of MLLR's transform.
+    pub mllr: MllrShape,
     /// MAP's τ.
     pub tau: f64,
     /// From the recognition results instead of the transcriptions.
@@ -264,6 +266,7 @@ impl Default for AdaptForm {
             base: None,
             count: 5,
             method: Method::Map,
+            mllr: MllrShape::PerBlock,
             tau: 20.0,
             unsupervised: false,
             confidence: adaptation::DEFAULT_CONFIDENCE,
@@ -310,6 +313,7 @@ impl AdaptForm {
             test_ids,
             options: AdaptOptions {
                 method: self.method,
+                mllr: self.mllr,
                 tau: self.tau,
                 supervision: if self.unsupervised {
                     Supervision::Unsupervised { confidence: self.confidence }
@@ -350,7 +354,7 @@ pub fn describe(r: &RunResult) -> String {
             "{} adapted to {} by {}, {} from {} demonstrations ({} of {} frames used)",
             a.base,
             a.user,
-            adaptation::method_name(s.method).to_uppercase(),
+            adaptation::method_label(s.method, s.mllr).to_uppercase(),
             if s.steps.is_empty() { "supervised" } else { "unsupervised" },
             s.demos.len(),
             s.frames_used,
@@ -624,8 +628,27 @@ fn adapt_ui(
         let l = ui.label("tau");
         ui.add(egui::DragValue::new(&mut form.tau).range(0.0..=1000.0)).labelled_by(l.id);
     });
+    if form.method != Method::Map {
+        ui.horizontal(|ui| {
+            ui.label("MLLR transform");
+            for shape in [MllrShape::PerBlock, MllrShape::Full, MllrShape::Diagonal, MllrShape::Bias] {
+                ui.radio_value(&mut form.mllr, shape, shape.name());
+            }
+        });
+    }
     ui.horizontal(|ui| {
-        ui.checkbox(&mut form.unsupervised, "unsupervised (from the recognition results)");
+        let text = "unsupervised (from the recognition results)";
+        if ui.checkbox(&mut form.unsupervised, text).changed() {
+            // The method follows, as on the command line: an unsupervised MAP
+            // lets recognition errors move single models.
+            let d = AdaptOptions::for_supervision(if form.unsupervised {
+                Supervision::Unsupervised { confidence: form.confidence }
+            } else {
+                Supervision::Supervised
+            });
+            form.method = d.method;
+            form.mllr = d.mllr;
+        }
         if form.unsupervised {
             let l = ui.label("confidence (nats per frame)");
             ui.add(egui::DragValue::new(&mut form.confidence).speed(0.5)).labelled_by(l.id);
