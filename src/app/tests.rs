@@ -423,6 +423,7 @@ fn adapting_to_a_user_runs_in_the_background_and_adopting_it_is_undoable() {
         adapt_ids: of(&session.split.train),
         test_ids: of(&session.split.test),
         options: crate::pipeline::adapt::AdaptOptions::default(),
+        curve: Vec::new(),
     };
     s.apply(TrainingCommand::Adapt(Box::new(request.clone())));
     assert!(s.training.active().is_some(), "{:?}", s.training.message());
@@ -450,6 +451,49 @@ fn adapting_to_a_user_runs_in_the_background_and_adopting_it_is_undoable() {
     assert!(s.training.message().is_some_and(|m| m.contains("not of the user")), "{:?}", s.training.message());
 }
 
+/// "Curve: 1, 3, 5, 10" from the form: one run per count the user has,
+/// plotted as one series against the unadapted accuracy.
+#[test]
+fn an_adaptation_curve_from_the_form_gives_one_plotted_point_per_count() {
+    let (mut s, _dir) = on_copy();
+    let session = s.session().map(|l| l.session.clone()).expect("open");
+    let user = session.users[1].id.clone();
+    let form = crate::ui::training::AdaptForm { user: Some(user.clone()), ..Default::default() };
+    let request = form.curve_request(&session, "curve").expect("a curve");
+    let available = crate::pipeline::adapt::first_training_demos(&session, &user, usize::MAX).len();
+    let want: Vec<usize> = crate::ui::training::CURVE_COUNTS.into_iter().filter(|&n| n <= available).collect();
+    assert!(!want.is_empty());
+    assert_eq!(request.curve, want);
+    let base = request.base.clone();
+    s.apply(TrainingCommand::Adapt(Box::new(request)));
+    s.wait_training();
+    assert_eq!(s.training.runs().len(), want.len(), "{:?}", s.training.message());
+    let (series, before) = crate::ui::training::adaptation_series(s.training.runs(), &user, &base);
+    assert!(before.is_some());
+    assert_eq!(series.len(), 1, "{series:?}");
+    let (name, pts) = series.iter().next().expect("a series");
+    assert_eq!(name, "map supervised");
+    assert_eq!(pts.iter().map(|p| p[0] as usize).collect::<Vec<_>>(), want);
+    // Another user's view of the same runs is empty.
+    let (other, none) = crate::ui::training::adaptation_series(s.training.runs(), "nobody", &base);
+    assert!(other.is_empty() && none.is_none());
+    // The kept runs ("curve-User2-1", ...) are read back by a fresh list; one
+    // named like them ("run-1-User2-1") moves the next name past them, so a
+    // new run never replaces a kept one.
+    let l = s.session().expect("open");
+    let mut fresh = crate::app::training_jobs::TrainingJobs::default();
+    fresh.sync(Some((&l.session, &l.dir)));
+    assert_eq!(fresh.runs().len(), want.len());
+    assert_eq!(fresh.next_name(), "run-1");
+    let mut renamed = l.session.clone();
+    for m in renamed.model_sets.iter_mut().filter(|m| m.name.starts_with("curve-")) {
+        m.name = m.name.replace("curve-", "run-7-");
+    }
+    let mut fresh = crate::app::training_jobs::TrainingJobs::default();
+    fresh.sync(Some((&renamed, &l.dir)));
+    assert_eq!(fresh.next_name(), "run-8");
+}
+
 #[test]
 fn progressive_mode_adapts_after_each_accepted_demonstration_of_the_user() {
     let (mut s, _dir) = on_copy();
@@ -470,6 +514,7 @@ fn progressive_mode_adapts_after_each_accepted_demonstration_of_the_user() {
         adapt_ids: Vec::new(),
         test_ids: test_ids.clone(),
         options: crate::pipeline::adapt::AdaptOptions::default(),
+        curve: Vec::new(),
     };
     s.apply(TrainingCommand::Progressive(Some(Box::new(template))));
     assert!(s.training.active().is_none(), "nothing runs before a demonstration is accepted");

@@ -241,8 +241,10 @@ impl TrainingJobs {
             }
         }
         for record in kept {
-            // Past every kept "run-N", so a new run never takes a kept run's name.
-            if let Some(n) = record.name.strip_prefix("run-").and_then(|n| n.parse::<usize>().ok()) {
+            // Past every kept "run-N" (also "run-N-User4" of an adaptation and
+            // "run-N-User4-5" of a curve), so a new run never takes a kept
+            // run's name: keeping it would replace the kept one.
+            if let Some(n) = run_number(&record.name) {
                 self.started = self.started.max(n);
             }
             if let Some(k) = here.iter().position(|r| r.name() == record.name) {
@@ -401,6 +403,13 @@ pub fn start_progressive(doc: &Document, jobs: &mut TrainingJobs) {
 
 /// Keeps runs that just finished in the open session they were trained on,
 /// as one undoable change each (runs of another session stay listed only).
+/// N of a run's name "run-N" or "run-N-<suffix>".
+fn run_number(name: &str) -> Option<usize> {
+    let rest = name.strip_prefix("run-")?;
+    let digits = rest.split('-').next()?;
+    digits.parse().ok()
+}
+
 pub fn keep_finished(doc: &mut Document, view: &mut View, jobs: &mut TrainingJobs, finished: Vec<FinishedRun>) {
     for run in finished {
         let Some(l) = doc.loaded() else { return };

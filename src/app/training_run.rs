@@ -60,6 +60,21 @@ pub struct AdaptRequest {
     pub test_ids: Vec<String>,
     /// Method, τ, supervision.
     pub options: AdaptOptions,
+    /// An adaptation curve: one adaptation per count, each from the first
+    /// that many of `adapt_ids`, named `<name>-<count>` (empty: one
+    /// adaptation from all of them, named `name`).
+    pub curve: Vec<usize>,
+}
+
+impl AdaptRequest {
+    /// The adaptations the request runs: (the adapted set's name, how many of
+    /// `adapt_ids` it adapts from).
+    pub fn steps(&self) -> Vec<(String, usize)> {
+        if self.curve.is_empty() {
+            return vec![(self.name.clone(), self.adapt_ids.len())];
+        }
+        self.curve.iter().map(|&n| (format!("{}-{n}", self.name), n.min(self.adapt_ids.len()))).collect()
+    }
 }
 
 /// What an adaptation run adds to its [`RunResult`].
@@ -243,12 +258,14 @@ impl TrainingRun {
         Self::spawn(session, name, steps, train_frames, move |s, tx, flag| run_steps(s, &request, tx, flag))
     }
 
-    /// Checks an adaptation request and starts its thread (one step: adapt,
-    /// then score the user's test demonstrations before and after).
+    /// Checks an adaptation request and starts its thread (one step per
+    /// adaptation: adapt, then score the user's test demonstrations; the
+    /// base set is scored once, before the first).
     pub fn start_adaptation(session: Arc<Session>, request: AdaptRequest) -> Result<Self, RunError> {
         validate_adaptation(&session, &request)?;
         let name = request.name.clone();
-        Self::spawn(session, name, 1, 0, move |s, tx, flag| run_adaptation(s, &request, tx, flag))
+        let steps = request.steps().len();
+        Self::spawn(session, name, steps, 0, move |s, tx, flag| run_adaptation(s, &request, tx, flag))
     }
 
     fn spawn(
@@ -524,7 +541,7 @@ fn validate_adaptation(session: &Session, r: &AdaptRequest) -> Result<(), RunErr
     if !session.model_sets.iter().any(|m| m.name == r.base) {
         return Err(RunError::UnknownModelSet(r.base.clone()));
     }
-    if r.adapt_ids.is_empty() {
+    if r.adapt_ids.is_empty() || r.curve.contains(&0) {
         return Err(RunError::NoAdaptationData);
     }
     if r.test_ids.is_empty() {
@@ -540,54 +557,56 @@ fn validate_adaptation(session: &Session, r: &AdaptRequest) -> Result<(), RunErr
     Ok(())
 }
 
-/// Scores the user's test demonstrations with the base set, adapts it, and
-/// scores them again; `Ok(true)` when cancelled.
+/// Scores the user's test demonstrations with the base set, then for each
+/// step adapts it and scores them again; `Ok(true)` when cancelled.
 fn run_adaptation(
     session: &Session,
     r: &AdaptRequest,
     tx: &Sender<Event>,
     cancel: &AtomicBool,
 ) -> anyhow::Result<bool> {
-    let start = Instant::now();
     let base = TrainedModels::from_session(session, &r.base)?;
-    let adapt_demos = pipeline::demos(session, &r.adapt_ids)?;
+    let all = pipeline::demos(session, &r.adapt_ids)?;
     let test = pipeline::demos(session, &r.test_ids)?;
     let _ = tx.send(Event::Stage(0, Stage::Recognising));
     let before = pipeline::adapt::evaluate_on(session, &base, &test)?;
-    if cancel.load(Ordering::Relaxed) {
-        return Ok(true);
+    for (step, (name, n)) in r.steps().into_iter().enumerate() {
+        let start = Instant::now();
+        if cancel.load(Ordering::Relaxed) {
+            return Ok(true);
+        }
+        let _ = tx.send(Event::Stage(step, Stage::Adapting));
+        let t = Instant::now();
+        let adapted = pipeline::adapt::adapt_to_user(session, &base, &r.user, &all[..n], &r.options, &name)?;
+        let train_seconds = t.elapsed().as_secs_f64();
+        if cancel.load(Ordering::Relaxed) {
+            return Ok(true);
+        }
+        let _ = tx.send(Event::Stage(step, Stage::Recognising));
+        let hypotheses: Vec<Vec<Segment>> =
+            pipeline::recognize(session, &adapted.models, &test)?.into_iter().map(|d| d.segments).collect();
+        let evaluation = pipeline::score(session, &test, &hypotheses);
+        let per_user = report::per_user_counts(&evaluation, &test);
+        let states = adapted.models.spec.topologies.grasp.emitting_states();
+        let result = RunResult {
+            models: adapted.models,
+            states,
+            train_ids: r.adapt_ids[..n].to_vec(),
+            test_ids: r.test_ids.clone(),
+            hypotheses,
+            evaluation,
+            per_user,
+            train_seconds,
+            seconds: start.elapsed().as_secs_f64(),
+            adaptation: Some(Box::new(AdaptationOutcome {
+                base: r.base.clone(),
+                user: r.user.clone(),
+                before: before.clone(),
+                summary: adapted.summary,
+            })),
+        };
+        let _ = tx.send(Event::StepDone(Box::new(result)));
     }
-    let _ = tx.send(Event::Stage(0, Stage::Adapting));
-    let t = Instant::now();
-    let adapted = pipeline::adapt::adapt_to_user(session, &base, &r.user, &adapt_demos, &r.options, &r.name)?;
-    let train_seconds = t.elapsed().as_secs_f64();
-    if cancel.load(Ordering::Relaxed) {
-        return Ok(true);
-    }
-    let _ = tx.send(Event::Stage(0, Stage::Recognising));
-    let hypotheses: Vec<Vec<Segment>> =
-        pipeline::recognize(session, &adapted.models, &test)?.into_iter().map(|d| d.segments).collect();
-    let evaluation = pipeline::score(session, &test, &hypotheses);
-    let per_user = report::per_user_counts(&evaluation, &test);
-    let states = adapted.models.spec.topologies.grasp.emitting_states();
-    let result = RunResult {
-        models: adapted.models,
-        states,
-        train_ids: r.adapt_ids.clone(),
-        test_ids: r.test_ids.clone(),
-        hypotheses,
-        evaluation,
-        per_user,
-        train_seconds,
-        seconds: start.elapsed().as_secs_f64(),
-        adaptation: Some(Box::new(AdaptationOutcome {
-            base: r.base.clone(),
-            user: r.user.clone(),
-            before,
-            summary: adapted.summary,
-        })),
-    };
-    let _ = tx.send(Event::StepDone(Box::new(result)));
     Ok(false)
 }
 
@@ -729,6 +748,7 @@ mod tests {
             adapt_ids: of(&s.split.train),
             test_ids: of(&s.split.test),
             options: AdaptOptions::default(),
+            curve: Vec::new(),
         };
         let mut run = TrainingRun::start_adaptation(Arc::clone(&s), req.clone()).expect("starts");
         assert_eq!(run.wait().end, Some(RunEnd::Finished));
@@ -745,11 +765,47 @@ mod tests {
         assert_eq!(TrainingRun::start_adaptation(Arc::clone(&s), bad).err(), Some(RunError::OtherUser(other)));
         let none = AdaptRequest { adapt_ids: Vec::new(), ..req.clone() };
         assert_eq!(TrainingRun::start_adaptation(Arc::clone(&s), none).err(), Some(RunError::NoAdaptationData));
-        let unknown = AdaptRequest { base: "nope".into(), ..req };
+        let unknown = AdaptRequest { base: "nope".into(), ..req.clone() };
         assert_eq!(
             TrainingRun::start_adaptation(Arc::clone(&s), unknown).err(),
             Some(RunError::UnknownModelSet("nope".into()))
         );
+        let zero = AdaptRequest { curve: vec![0, 1], ..req };
+        assert_eq!(TrainingRun::start_adaptation(Arc::clone(&s), zero).err(), Some(RunError::NoAdaptationData));
+    }
+
+    /// A curve adapts once per count, from the first that many
+    /// demonstrations, each scored against the same unadapted score.
+    #[test]
+    fn an_adaptation_curve_adapts_once_per_count() {
+        let s = sample();
+        let base = s.model_sets.first().expect("the sample has a model set").name.clone();
+        let user = s.demonstrations[0].user.clone();
+        let of = |ids: &[String]| -> Vec<String> {
+            ids.iter().filter(|id| s.demonstration(id).is_some_and(|d| d.user == user)).cloned().collect()
+        };
+        let adapt_ids = of(&s.split.train);
+        assert!(adapt_ids.len() >= 2, "{adapt_ids:?}");
+        let req = AdaptRequest {
+            name: "c".into(),
+            base,
+            user: user.clone(),
+            adapt_ids: adapt_ids.clone(),
+            test_ids: of(&s.split.test),
+            options: AdaptOptions::default(),
+            curve: vec![1, 2],
+        };
+        let mut run = TrainingRun::start_adaptation(Arc::clone(&s), req).expect("starts");
+        assert_eq!(run.wait().end, Some(RunEnd::Finished));
+        let results = run.take_results();
+        assert_eq!(results.len(), 2);
+        for (r, n) in results.iter().zip([1, 2]) {
+            assert_eq!(r.models.name, format!("c-{n}"));
+            assert_eq!(r.train_ids, adapt_ids[..n].to_vec());
+            let a = r.adaptation.as_ref().expect("an adaptation");
+            assert_eq!(a.summary.demos.len(), n);
+            assert_eq!(a.before, results[0].adaptation.as_ref().expect("first").before);
+        }
     }
 
     #[test]

@@ -522,7 +522,7 @@ impl Cached {
 }
 
 /// Distinct colours for the series of one plot.
-fn series_color(k: usize) -> Color32 {
+pub fn series_color(k: usize) -> Color32 {
     const COLORS: [Color32; 6] = [
         Color32::from_rgb(240, 170, 60),
         Color32::from_rgb(90, 180, 240),

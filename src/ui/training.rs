@@ -322,9 +322,28 @@ impl AdaptForm {
                 },
                 ..AdaptOptions::default()
             },
+            curve: Vec::new(),
         })
     }
+
+    /// An adaptation curve with the form's method: one adaptation from the
+    /// user's first 1, 3, 5 and 10 training demonstrations (those the user
+    /// has), each scored on the user's test split (the experiment of thesis
+    /// 6.3 on this session).
+    pub fn curve_request(&self, session: &Session, name: &str) -> Result<AdaptRequest, String> {
+        let user = self.user_in(session).ok_or("the session has no users")?;
+        let available = adaptation::first_training_demos(session, &user, usize::MAX).len();
+        let curve: Vec<usize> = CURVE_COUNTS.iter().copied().filter(|&n| n <= available).collect();
+        let most =
+            curve.last().copied().ok_or_else(|| format!("{user} has no training demonstrations to adapt from"))?;
+        let form = AdaptForm { count: most, ..self.clone() };
+        let r = form.request(session, name)?;
+        Ok(AdaptRequest { curve, ..r })
+    }
 }
+
+/// The adaptation counts of a curve ("Curve" in "Adapt to this user").
+pub const CURVE_COUNTS: [usize; 4] = [1, 3, 5, 10];
 
 /// The window's own state (its open flag is the view's, the runs are the
 /// app's [`TrainingJobs`]).
@@ -655,15 +674,28 @@ fn adapt_ui(
         }
     });
     let running = jobs.active().is_some();
-    if ui.add_enabled(!running, egui::Button::new("Adapt")).clicked() {
-        match panel.adapt.request(session, &jobs.next_name()) {
-            Ok(r) => {
-                panel.form_error = None;
-                commands.push(TrainingCommand::Adapt(Box::new(r)).into());
+    ui.horizontal(|ui| {
+        if ui.add_enabled(!running, egui::Button::new("Adapt")).clicked() {
+            match panel.adapt.request(session, &jobs.next_name()) {
+                Ok(r) => {
+                    panel.form_error = None;
+                    commands.push(TrainingCommand::Adapt(Box::new(r)).into());
+                }
+                Err(e) => panel.form_error = Some(e),
             }
-            Err(e) => panel.form_error = Some(e),
         }
-    }
+        let hint = "adapt from the first 1, 3, 5 and 10 of the user's training demonstrations and plot the \
+                    accuracy on the user's test demonstrations";
+        if ui.add_enabled(!running, egui::Button::new("Curve: 1, 3, 5, 10")).on_hover_text(hint).clicked() {
+            match panel.adapt.curve_request(session, &jobs.next_name()) {
+                Ok(r) => {
+                    panel.form_error = None;
+                    commands.push(TrainingCommand::Adapt(Box::new(r)).into());
+                }
+                Err(e) => panel.form_error = Some(e),
+            }
+        }
+    });
     let mut progressive = jobs.progressive().is_some();
     let text = "progressive: adapt again after each of this user's demonstrations accepted as reference";
     if ui.checkbox(&mut progressive, text).changed() {
@@ -700,6 +732,10 @@ fn adapt_ui(
                 a.summary.log_likelihood_per_frame_after
             ));
         }
+    }
+    // The user and set as chosen now (the combo boxes above may have changed them this frame).
+    if let (Some(user), Some(base)) = (panel.adapt.user_in(session), panel.adapt.base_in(session)) {
+        adaptation_plot(ui, jobs.runs(), &user, &base);
     }
 }
 
@@ -957,6 +993,80 @@ fn cell_errors_ui(
             }
         }
     }
+}
+
+/// The series of the adaptation plot: per method and supervision, the
+/// accuracy on `user`'s test demonstrations after adapting `base` from N
+/// demonstrations, sorted by N; and the unadapted accuracy (the newest
+/// run's "before").
+pub fn adaptation_series(
+    runs: &[FinishedRun],
+    user: &str,
+    base: &str,
+) -> (BTreeMap<String, Vec<[f64; 2]>>, Option<f64>) {
+    let mut series: BTreeMap<String, Vec<[f64; 2]>> = BTreeMap::new();
+    let mut before = None;
+    for r in runs {
+        let Some(a) = &r.result.adaptation else { continue };
+        if a.user != user || a.base != base {
+            continue;
+        }
+        let s = &a.summary;
+        let name = format!(
+            "{} {}",
+            adaptation::method_label(s.method, s.mllr),
+            if s.steps.is_empty() { "supervised" } else { "unsupervised" }
+        );
+        let pts = series.entry(name).or_default();
+        let x = s.demos.len() as f64;
+        // A later run with as many demonstrations replaces the earlier point.
+        pts.retain(|p| p[0] != x);
+        pts.push([x, r.result.evaluation.counts.acc()]);
+        before = Some(a.before.counts.acc());
+    }
+    for pts in series.values_mut() {
+        pts.sort_by(|a, b| a[0].total_cmp(&b[0]));
+    }
+    (series, before)
+}
+
+/// Accuracy against adaptation demonstrations for the form's user and set.
+fn adaptation_plot(ui: &mut egui::Ui, runs: &[FinishedRun], user: &str, base: &str) {
+    let (series, before) = adaptation_series(runs, user, base);
+    let Some(before) = before else { return };
+    let reset = ui
+        .horizontal(|ui| {
+            ui.label(egui::RichText::new(format!("{user}'s test accuracy after adapting {base:?}")).strong());
+            ui.small_button("Reset view").on_hover_text(PLOT_HINT).clicked()
+        })
+        .inner;
+    let most = series.values().flatten().map(|p| p[0]).fold(1.0, f64::max);
+    let (low, high) = series.values().flatten().fold((before, before), |(l, h), p| (l.min(p[1]), h.max(p[1])));
+    in_scrolling_panel(Plot::new("adaptation"), reset)
+        .height(180.0)
+        .legend(Legend::default())
+        .x_axis_label("adaptation demonstrations")
+        .y_axis_label("accuracy (%)")
+        .include_x(0.0)
+        // Empty room right of the last count, where the legend sits.
+        .include_x(most * 1.4 + 0.5)
+        // A tick per demonstration: the counts are small whole numbers.
+        .x_grid_spacer(egui_plot::uniform_grid_spacer(|_| [1.0, 5.0, 10.0]))
+        // Room above and below the points, so none sits on the frame.
+        .include_y(low - 3.0)
+        .include_y(high + 3.0)
+        .show(ui, |plot| {
+            let dashed = egui_plot::LineStyle::dashed_loose();
+            plot.line(Line::new("unadapted", vec![[0.0, before], [most, before]]).style(dashed));
+            for (k, (name, pts)) in series.into_iter().enumerate() {
+                // The same colour for a series' line and its points.
+                let color = super::channels::series_color(k);
+                let mut line = vec![[0.0, before]];
+                line.extend(pts.iter().copied());
+                plot.line(Line::new(name.clone(), line).color(color));
+                plot.points(Points::new(name, pts).radius(4.0).color(color));
+            }
+        });
 }
 
 fn sweep_plot(ui: &mut egui::Ui, runs: &[FinishedRun]) {
