@@ -25,8 +25,9 @@ impl AppWindow for Questions {
 fn recovery_offer(ctx: &egui::Context, r: &Recovery, commands: &mut Vec<Command>) {
     egui::Window::new("Unsaved edits found").collapsible(false).resizable(false).show(ctx, |ui| {
         ui.label(format!(
-            "This session has {} unsaved change(s) from an earlier run that did not save or quit normally:",
-            r.patches.len()
+            "This session has {} unsaved edit(s) from an earlier run that did not save or quit normally:",
+            // The edits listed below, not the patches they merge into.
+            r.edits.len()
         ));
         for e in r.edits.iter().rev().take(8) {
             ui.monospace(e);
