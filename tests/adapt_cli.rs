@@ -36,7 +36,11 @@ fn adapt_stores_a_set_for_the_user_and_recognize_uses_it() {
     assert_eq!((a.user.as_str(), a.base.as_str(), a.demos.len(), a.unsupervised), ("User2", "m", 2, false));
     assert!(TrainedModels::from_session(&session, "m").expect("base").spec.adapted.is_none());
     let r = grasplab(["info", "--session", &path]);
-    assert!(r.stdout.contains("adapted from \"m\" for User2 (map, supervised, 2 demonstrations)"), "{}", r.stdout);
+    assert!(
+        r.stdout.contains("adapted from \"m\" for User2 (both (bias), supervised, 2 demonstrations)"),
+        "{}",
+        r.stdout
+    );
     // The same name again is refused without --replace.
     let again = ["adapt", "--session", &path, "--models", "m", "--user", "User2", "--demos", "1", "--name", "m-u2"];
     let r = grasplab(again);

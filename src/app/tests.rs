@@ -472,7 +472,7 @@ fn an_adaptation_curve_from_the_form_gives_one_plotted_point_per_count() {
     assert!(before.is_some());
     assert_eq!(series.len(), 1, "{series:?}");
     let (name, pts) = series.iter().next().expect("a series");
-    assert_eq!(name, "map supervised");
+    assert_eq!(name, "both (bias) supervised");
     assert_eq!(pts.iter().map(|p| p[0] as usize).collect::<Vec<_>>(), want);
     // Another user's view of the same runs is empty.
     let (other, none) = crate::ui::training::adaptation_series(s.training.runs(), "nobody", &base);

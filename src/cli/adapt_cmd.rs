@@ -76,9 +76,10 @@ pub struct AdaptArgs {
     /// Adapt from these demonstrations (repeat the flag); all must be the user's.
     #[arg(long, value_name = "ID")]
     pub demo: Vec<String>,
-    /// The adaptation method (default: map supervised; unsupervised, mllr
-    /// with `--mllr bias`, the one that does not let recognition errors
-    /// teach single models the wrong thing).
+    /// The adaptation method (default: supervised, both with `--mllr bias`:
+    /// one offset of the joint angles shared by every model, then MAP;
+    /// unsupervised, mllr with `--mllr bias`, which does not let recognition
+    /// errors teach single models the wrong thing).
     #[arg(long, value_enum)]
     pub method: Option<MethodChoice>,
     /// MAP's prior weight tau in frames (HTK's default 20): larger keeps the
@@ -93,10 +94,10 @@ pub struct AdaptArgs {
     /// by at least this many nats per frame more than any other model.
     #[arg(long, value_name = "X", requires = "unsupervised", allow_hyphen_values = true)]
     pub confidence: Option<f64>,
-    /// The shape of MLLR's transform: per-block (one matrix block per feature
-    /// block, a regression tree; the default supervised), full, diagonal (a
-    /// gain and an offset per feature, global) or bias (an offset per joint
-    /// angle shared by every model; the default unsupervised).
+    /// The shape of MLLR's transform: bias (an offset per joint angle shared
+    /// by every model; the default), per-block (one matrix block per feature
+    /// block, a regression tree), full, or diagonal (a gain and an offset per
+    /// feature, global).
     #[arg(long, value_enum, value_name = "SHAPE")]
     pub mllr: Option<ShapeChoice>,
     /// The same as `--mllr full` (kept for older scripts).
@@ -270,6 +271,7 @@ pub fn bench(a: &BenchAdaptArgs) -> Result<()> {
         (Method::Mllr, MllrShape::PerBlock),
         (Method::Mllr, MllrShape::Bias),
         (Method::Both, MllrShape::PerBlock),
+        (Method::Both, MllrShape::Bias),
     ];
     for (method, mllr) in shapes {
         for unsupervised in [false, true] {

@@ -190,7 +190,8 @@ impl Column {
     pub fn heading(&self) -> String {
         let m = match self.method {
             Method::Map => "MAP".to_string(),
-            _ => format!("MLLR ({})", self.shape.name()),
+            Method::Mllr => format!("MLLR ({})", self.shape.name()),
+            Method::Both => format!("MLLR ({}) + MAP", self.shape.name()),
         };
         format!("{m} {}", if self.unsupervised { "unsupervised" } else { "supervised" })
     }
@@ -199,19 +200,23 @@ impl Column {
     pub fn short(&self) -> String {
         let m = match self.method {
             Method::Map => "map".to_string(),
-            _ => format!("mllr-{}", self.shape.name()),
+            Method::Mllr => format!("mllr-{}", self.shape.name()),
+            Method::Both => format!("both-{}", self.shape.name()),
         };
         format!("{m} {}", if self.unsupervised { "unsup" } else { "sup" })
     }
 }
 
-/// The table's columns: MAP, MLLR of the configured shape and MLLR of the
-/// bias (the unsupervised default), each supervised and unsupervised.
+/// The table's columns: MAP, MLLR of the configured shape, MLLR of the bias
+/// (the unsupervised default) and the bias then MAP (the supervised
+/// default), each supervised and unsupervised.
 pub fn columns(mllr: MllrShape) -> Vec<Column> {
     let mut shapes = vec![(Method::Map, MllrShape::PerBlock), (Method::Mllr, mllr)];
     if mllr != MllrShape::Bias {
         shapes.push((Method::Mllr, MllrShape::Bias));
     }
+    // The supervised default: the offset, then MAP.
+    shapes.push((Method::Both, MllrShape::Bias));
     shapes
         .into_iter()
         .flat_map(|(method, shape)| [false, true].map(|unsupervised| Column { method, shape, unsupervised }))
@@ -476,8 +481,9 @@ mod tests {
         assert_eq!(r.users.len(), 1);
         let u = &r.users[0];
         assert_eq!(u.user, "User4");
-        // Counts 1 and 3, six columns each (MAP, MLLR per block, MLLR of the bias).
-        assert_eq!(u.cells.len(), 12);
+        // Counts 1 and 3, eight columns each (MAP, MLLR per block, MLLR of the
+        // bias, the bias then MAP).
+        assert_eq!(u.cells.len(), 16);
         for c in &u.cells {
             assert!(c.accuracy.is_some() || c.error.is_some());
             assert!(c.frames_used <= c.frames);

@@ -160,30 +160,34 @@ pub const BIAS_PRIOR: f64 = 1000.0;
 pub const GLOBAL_MIN_OCCUPANCY: f64 = 100.0;
 
 impl Default for AdaptOptions {
-    /// MAP with τ = 20, supervised: what suits a few demonstrations.
+    /// Supervised: the shared offset of the joint angles (MLLR of the bias),
+    /// then MAP (τ = 20) from the offset models, HTK's MLLR-then-MAP. The
+    /// offset moves every model, also those the few demonstrations do not
+    /// show; MAP then refines the ones they do. On the simulated thesis
+    /// corpus, 3 seeds x 4 users, 5 demonstrations closed at least half the
+    /// gap to the best system with the user's data for 9 of 9 measurable
+    /// pairs (MAP alone: 4 of 9; README, "Adapting to a new user").
     fn default() -> Self {
         Self {
-            method: Method::Map,
+            method: Method::Both,
             tau: MapConfig::default().tau,
             supervision: Supervision::Supervised,
-            mllr: MllrShape::PerBlock,
+            mllr: MllrShape::Bias,
         }
     }
 }
 
 impl AdaptOptions {
-    /// The defaults for `supervision`: MAP supervised; unsupervised, MLLR of
-    /// the bias (an offset per joint angle shared by every model). MAP moves
-    /// each model by its own recognised frames, so a recognition error moves
-    /// the wrong model and the models the hypotheses miss fall behind the
-    /// ones they hit; a shared offset moves them all together. Measured with
-    /// `grasplab experiment adaptation --all-users` (README).
+    /// The defaults for `supervision`: supervised, the offset then MAP
+    /// ([`AdaptOptions::default`]); unsupervised, the offset alone. MAP
+    /// moves each model by its own recognised frames, so a recognition error
+    /// moves the wrong model and the models the hypotheses miss fall behind
+    /// the ones they hit; a shared offset moves them all together. Measured
+    /// with `grasplab experiment adaptation --all-users` (README).
     pub fn for_supervision(supervision: Supervision) -> Self {
         match supervision {
             Supervision::Supervised => Self::default(),
-            Supervision::Unsupervised { .. } => {
-                Self { method: Method::Mllr, mllr: MllrShape::Bias, supervision, ..Self::default() }
-            }
+            Supervision::Unsupervised { .. } => Self { method: Method::Mllr, supervision, ..Self::default() },
         }
     }
 }
@@ -640,7 +644,8 @@ mod tests {
         let sum = &a.summary;
         assert!(sum.log_likelihood_per_frame_after > sum.log_likelihood_per_frame_before, "{sum:?}");
         assert_eq!(sum.frames_used, sum.frames);
-        assert_eq!(sum.method, Method::Map);
+        // The default: the angles' offset, then MAP.
+        assert_eq!((sum.method, sum.mllr), (Method::Both, MllrShape::Bias));
         let rec = a.models.spec.adapted.as_ref().expect("recorded");
         assert_eq!((rec.user.as_str(), rec.base.as_str(), rec.demos.len()), ("User2", "base", 2));
         assert_eq!(a.models.name, "u2");
@@ -681,8 +686,11 @@ mod tests {
     fn unsupervised_keeps_confident_segments_and_rejects_the_rest() {
         let (s, tm) = trained();
         let demos = first_training_demos(&s, "User2", 2);
-        let opts =
-            AdaptOptions { supervision: Supervision::Unsupervised { confidence: 0.0 }, ..AdaptOptions::default() };
+        let opts = AdaptOptions {
+            method: Method::Map,
+            supervision: Supervision::Unsupervised { confidence: 0.0 },
+            ..AdaptOptions::default()
+        };
         let a = adapt_to_user(&s, &tm, "User2", &demos, &opts, "u2").expect("adapt");
         assert_eq!(a.summary.steps.len(), 2);
         assert!(a.summary.frames_used > 0 && a.summary.frames_used <= a.summary.frames);

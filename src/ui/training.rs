@@ -265,8 +265,8 @@ impl Default for AdaptForm {
             user: None,
             base: None,
             count: 5,
-            method: Method::Map,
-            mllr: MllrShape::PerBlock,
+            method: AdaptOptions::default().method,
+            mllr: AdaptOptions::default().mllr,
             tau: 20.0,
             unsupervised: false,
             confidence: adaptation::DEFAULT_CONFIDENCE,
@@ -650,7 +650,7 @@ fn adapt_ui(
     if form.method != Method::Map {
         ui.horizontal(|ui| {
             ui.label("MLLR transform");
-            for shape in [MllrShape::PerBlock, MllrShape::Full, MllrShape::Diagonal, MllrShape::Bias] {
+            for shape in [MllrShape::Bias, MllrShape::PerBlock, MllrShape::Full, MllrShape::Diagonal] {
                 ui.radio_value(&mut form.mllr, shape, shape.name());
             }
         });
