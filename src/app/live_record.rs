@@ -124,6 +124,75 @@ impl LiveRecording {
     }
 }
 
+/// A stream seen on the network, as the Record window lists it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StreamSummary {
+    /// The stream's name (what `RecordRequest::stream` takes).
+    pub name: String,
+    /// Its content type (`Glove` for glove drivers and `grasplab stream`).
+    pub kind: String,
+    /// Channels per sample.
+    pub channels: usize,
+    /// Nominal rate in Hz (0: irregular).
+    pub rate_hz: f64,
+    /// The device's source id, when it gives one.
+    pub source_id: String,
+}
+
+/// A look for streams in a background thread: liblsl's resolve waits its
+/// whole time, which the UI thread must not.
+pub struct StreamSearch {
+    rx: mpsc::Receiver<Result<Vec<StreamSummary>, String>>,
+    /// What the search found, once it ended.
+    pub result: Option<Result<Vec<StreamSummary>, String>>,
+}
+
+impl StreamSearch {
+    /// Looks for every stream for `wait_s` seconds.
+    pub fn start(wait_s: f64) -> Self {
+        let (tx, rx) = mpsc::channel();
+        std::thread::spawn(move || {
+            let found = Lsl::load().and_then(|lsl| lsl.resolve(None, wait_s)).map_err(|e| e.to_string()).map(|all| {
+                all.iter()
+                    .map(|i| StreamSummary {
+                        name: i.name(),
+                        kind: i.kind(),
+                        channels: i.channel_count(),
+                        rate_hz: i.nominal_rate(),
+                        source_id: i.source_id(),
+                    })
+                    .collect()
+            });
+            let _ = tx.send(found);
+        });
+        Self { rx, result: None }
+    }
+
+    /// Whether the search has ended (its result is then in `result`).
+    pub fn poll(&mut self) -> bool {
+        if self.result.is_none() {
+            if let Ok(r) = self.rx.try_recv() {
+                self.result = Some(r);
+            }
+        }
+        self.result.is_some()
+    }
+}
+
+/// A label set drawn as `grasplab record` draws it: the `k` grasps `user`
+/// has recorded least (ties at random), from the grasps the session's
+/// transcriptions show (every grasp class of the session when none do).
+pub fn drawn_labels(session: &Session, user: &str, k: usize, seed: u64) -> Result<Vec<String>, String> {
+    use rand::SeedableRng;
+    let shown = crate::pipeline::task::TrainedClasses::from_labels(
+        &session.inventory,
+        session.demonstrations.iter().flat_map(|d| d.transcription.iter()),
+    )
+    .grasps;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    live::label_set(session, user, &[], &shown, k, &mut rng).map_err(|e| e.to_string())
+}
+
 fn run(
     session: &Session,
     req: &RecordRequest,
@@ -191,6 +260,73 @@ fn run(
 mod tests {
     use super::*;
     use crate::data::DeviceProfile;
+
+    /// The drawn set has the asked size, only grasps, and favours the grasps
+    /// the user has recorded least.
+    #[test]
+    fn a_drawn_label_set_takes_the_grasps_the_user_has_least() {
+        let s = crate::sim::simulate_session(
+            &crate::sim::CorpusConfig {
+                users: 1,
+                demos_per_user: 6,
+                train_per_user: 3,
+                ..crate::sim::CorpusConfig::thesis(2)
+            },
+            "d",
+        )
+        .expect("simulate");
+        let user = s.users[0].id.clone();
+        let set = drawn_labels(&s, &user, 3, 7).expect("drawn");
+        assert_eq!(set.len(), 3);
+        let count = |g: &str| {
+            s.demonstrations
+                .iter()
+                .filter(|d| d.user == user)
+                .flat_map(|d| &d.transcription)
+                .filter(|l| *l == g)
+                .count()
+        };
+        let shown = crate::pipeline::task::TrainedClasses::from_labels(
+            &s.inventory,
+            s.demonstrations.iter().flat_map(|d| d.transcription.iter()),
+        )
+        .grasps;
+        let most_in_set = set.iter().map(|g| count(g)).max().expect("three");
+        let fewer_left_out = shown.iter().filter(|g| !set.contains(g)).any(|g| count(g) < most_in_set);
+        assert!(!fewer_left_out, "{set:?} leaves out a grasp recorded less often");
+        for g in &set {
+            assert!(shown.contains(g), "{g} is not a grasp the session shows");
+        }
+    }
+
+    /// "Find streams" lists an outlet with its name, type, channels and
+    /// rate (needs liblsl; skipped without it unless GRASPLAB_REQUIRE_LSL).
+    #[test]
+    fn a_search_lists_a_published_stream() {
+        let lsl = match Lsl::load() {
+            Ok(l) => l,
+            Err(e) => {
+                assert!(std::env::var_os("GRASPLAB_REQUIRE_LSL").is_none(), "liblsl is required here: {e}");
+                eprintln!("skipped: {e}");
+                return;
+            }
+        };
+        let profile = crate::data::DeviceProfile::cyberglove18_tactile16();
+        let name = format!("grasplab-search-test-{}", std::process::id());
+        let outlet =
+            live::publish(&lsl, &profile, &name, 100.0, "search-test").expect("publish").outlet().expect("outlet");
+        let mut search = StreamSearch::start(1.5);
+        let t0 = std::time::Instant::now();
+        while !search.poll() {
+            assert!(t0.elapsed().as_secs() < 30, "the search never ended");
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        let found = search.result.clone().expect("ended").expect("searched");
+        let ours = found.iter().find(|s| s.name == name).unwrap_or_else(|| panic!("{name} not in {found:?}"));
+        assert_eq!((ours.kind.as_str(), ours.channels), (live::STREAM_TYPE, profile.channel_count()));
+        assert_eq!((ours.rate_hz, ours.source_id.as_str()), (100.0, "search-test"));
+        drop(outlet);
+    }
 
     #[test]
     fn a_stream_that_is_not_there_ends_the_recording_with_a_message() {

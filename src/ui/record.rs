@@ -8,7 +8,7 @@
 //! its state and pushes the import.
 
 use super::windows::{AppWindow, WindowContext};
-use crate::app::live_record::{LiveRecording, RecordRequest};
+use crate::app::live_record::{drawn_labels, LiveRecording, RecordRequest, StreamSearch};
 use crate::app::{Command, EditCommand};
 
 /// The Record window.
@@ -20,27 +20,92 @@ pub struct RecordWindow {
     user: String,
     labels: String,
     recording: Option<LiveRecording>,
+    search: Option<StreamSearch>,
     status: String,
 }
+
+/// Seconds "Find streams" listens for streams.
+const SEARCH_S: f64 = 2.0;
+
+/// Width of the form's text fields, in points: a stream name or three
+/// grasp names stay readable.
+const FIELD_WIDTH: f32 = 240.0;
+
+/// Height of the form's text fields (one line of the body font).
+const FIELD_HEIGHT: f32 = 20.0;
+
+/// Grasps in a drawn label set (the thesis prompted three, 5.1).
+const DRAWN_GRASPS: usize = 3;
 
 impl RecordWindow {
     fn ui(&mut self, ui: &mut egui::Ui, app: &WindowContext<'_>) {
         let session = app.state.session().map(|l| &l.session);
         let recording = self.recording.as_ref().is_some_and(|r| !r.finished);
+        let searching = self.search.as_mut().is_some_and(|s| !s.poll());
         ui.add_enabled_ui(!recording, |ui| {
-            egui::Grid::new("record-form").num_columns(2).show(ui, |ui| {
+            egui::Grid::new("record-form").num_columns(3).show(ui, |ui| {
                 let l = ui.label("Stream");
-                ui.add(egui::TextEdit::singleline(&mut self.stream).hint_text("name (empty: the only Glove stream)"))
-                    .labelled_by(l.id);
+                let stream =
+                    egui::TextEdit::singleline(&mut self.stream).hint_text("name (empty: the only Glove stream)");
+                ui.add_sized([FIELD_WIDTH, FIELD_HEIGHT], stream).labelled_by(l.id);
+                let find = ui.add_enabled(!searching, egui::Button::new("Find streams"));
+                if find.on_hover_text("list the LSL streams on the network").clicked() {
+                    self.search = Some(StreamSearch::start(SEARCH_S));
+                }
                 ui.end_row();
                 let l = ui.label("User");
-                ui.text_edit_singleline(&mut self.user).labelled_by(l.id);
+                ui.add_sized([FIELD_WIDTH, FIELD_HEIGHT], egui::TextEdit::singleline(&mut self.user)).labelled_by(l.id);
                 ui.end_row();
                 let l = ui.label("Grasps");
-                ui.add(egui::TextEdit::singleline(&mut self.labels).hint_text("PoS, Lat, Tip")).labelled_by(l.id);
+                let labels = egui::TextEdit::singleline(&mut self.labels).hint_text("PoS, Lat, Tip");
+                ui.add_sized([FIELD_WIDTH, FIELD_HEIGHT], labels).labelled_by(l.id);
+                let hint = "the grasps this user has recorded least, as grasplab record draws them";
+                if ui.button("Draw").on_hover_text(hint).clicked() {
+                    match session {
+                        None => self.status = "Open a session first: the set is drawn from its grasps.".into(),
+                        Some(s) => {
+                            // A new draw each click; ties between grasps fall at random.
+                            let seed = std::time::SystemTime::now()
+                                .duration_since(std::time::UNIX_EPOCH)
+                                .map_or(0, |d| d.as_nanos() as u64);
+                            match drawn_labels(s, self.user.trim(), DRAWN_GRASPS, seed) {
+                                Ok(set) => self.labels = set.join(", "),
+                                Err(e) => self.status = format!("No label set: {e}"),
+                            }
+                        }
+                    }
+                }
                 ui.end_row();
             });
         });
+        if searching {
+            ui.label(format!("Looking for streams ({SEARCH_S:.0} s)…"));
+        } else if let Some(found) = self.search.as_ref().and_then(|s| s.result.as_ref()) {
+            match found {
+                Ok(list) if list.is_empty() => {
+                    ui.label("No LSL stream is visible. Start the glove's driver, or `grasplab stream`.");
+                }
+                Ok(list) => {
+                    ui.label("Streams (click one to record it):");
+                    for st in list {
+                        // Rounded: a replay's rate is the recorded one times a float factor.
+                        let rate = if st.rate_hz > 0.0 {
+                            format!("{} Hz", (st.rate_hz * 1000.0).round() / 1000.0)
+                        } else {
+                            "irregular".into()
+                        };
+                        let text = format!("{}  ({}, {} channels, {rate})", st.name, st.kind, st.channels);
+                        if ui.add_enabled(!recording, egui::Button::selectable(self.stream == st.name, text)).clicked()
+                        {
+                            self.stream = st.name.clone();
+                        }
+                    }
+                }
+                Err(e) => {
+                    ui.label(format!("Could not look for streams: {e}"));
+                }
+            }
+        }
         ui.horizontal(|ui| {
             if recording {
                 if ui.button("Stop recording").clicked() {
@@ -113,11 +178,14 @@ impl RecordWindow {
 impl AppWindow for RecordWindow {
     fn show(&mut self, ctx: &egui::Context, app: &WindowContext<'_>, commands: &mut Vec<Command>) {
         self.poll(commands);
-        if self.recording.as_ref().is_some_and(|r| !r.finished) {
+        let searching = self.search.as_ref().is_some_and(|s| s.result.is_none());
+        if searching || self.recording.as_ref().is_some_and(|r| !r.finished) {
             ctx.request_repaint_after(std::time::Duration::from_millis(50));
         }
         let mut open = self.open;
-        egui::Window::new("Record from LSL").open(&mut open).show(ctx, |ui| self.ui(ui, app));
+        // Wide enough for the form's fields and a stream's description.
+        let window = egui::Window::new("Record from LSL").open(&mut open).default_width(FIELD_WIDTH + 220.0);
+        window.show(ctx, |ui| self.ui(ui, app));
         // A recording goes on (and is kept) when the window is closed.
         self.open = open;
     }
