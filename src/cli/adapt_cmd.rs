@@ -213,10 +213,13 @@ pub fn summary_text(s: &adapt::AdaptSummary) -> String {
         }
     ));
     out.push_str(&format!(
-        "log-likelihood per frame on the adaptation data: before {:.4}, after {:.4} ({:+.4})\n",
+        "log-likelihood per frame on the adaptation data: before {:.4}, after {:.4} ({:+.4}){}\n",
         s.log_likelihood_per_frame_before,
         s.log_likelihood_per_frame_after,
-        s.log_likelihood_per_frame_after - s.log_likelihood_per_frame_before
+        s.log_likelihood_per_frame_after - s.log_likelihood_per_frame_before,
+        // Unsupervised, the figures cover every frame aligned with the
+        // hypotheses, while the adaptation fits the confident frames only.
+        if s.steps.is_empty() { "" } else { " (every frame, with the hypotheses' labels)" }
     ));
     out.push_str(&format!(
         "frames used: {} of {}; Gaussians changed: {} of {}",

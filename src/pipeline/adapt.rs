@@ -112,7 +112,9 @@ pub enum MllrShape {
     /// `A` = I: an offset per joint angle, one global transform
     /// ([`MllrConfig::bias_only`]), the thesis's "constant bias in the input
     /// features" (6.3) from a user's hand shape. Every model moves together;
-    /// deltas (where an offset cancels) and pads (glued in place) stay.
+    /// deltas (where an offset cancels) and pads (glued in place) stay. When
+    /// the features have no angles, or a PCA/LDA transform mixed them, every
+    /// feature takes an offset.
     Bias,
 }
 

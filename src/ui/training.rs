@@ -719,19 +719,24 @@ fn adapt_ui(
     if let Some(p) = jobs.progressive() {
         ui.label(format!("{} accepted so far: {}", p.template.user, p.accepted.join(", ")));
     }
-    for r in jobs.runs().iter().rev() {
-        if let Some(a) = &r.result.adaptation {
-            ui.label(format!(
-                "{}: {}'s test demonstrations {} before, {} after; log-likelihood per frame of the adaptation data \
-                 {:.3} before, {:.3} after",
-                r.name(),
-                a.user,
-                accuracy_cell(&a.before.counts),
-                accuracy_cell(&r.result.evaluation.counts),
-                a.summary.log_likelihood_per_frame_before,
-                a.summary.log_likelihood_per_frame_after
-            ));
-        }
+    let adapted: Vec<&FinishedRun> = jobs.runs().iter().rev().filter(|r| r.result.adaptation.is_some()).collect();
+    if !adapted.is_empty() {
+        // Newest first, a few lines high: a curve adds four runs at a time.
+        egui::ScrollArea::vertical().id_salt("adaptation-runs").max_height(110.0).show(ui, |ui| {
+            for r in adapted {
+                let Some(a) = &r.result.adaptation else { continue };
+                ui.label(format!(
+                    "{}: {}'s test demonstrations {} before, {} after; log-likelihood per frame of the adaptation \
+                     data {:.3} before, {:.3} after",
+                    r.name(),
+                    a.user,
+                    accuracy_cell(&a.before.counts),
+                    accuracy_cell(&r.result.evaluation.counts),
+                    a.summary.log_likelihood_per_frame_before,
+                    a.summary.log_likelihood_per_frame_after
+                ));
+            }
+        });
     }
     // The user and set as chosen now (the combo boxes above may have changed them this frame).
     if let (Some(user), Some(base)) = (panel.adapt.user_in(session), panel.adapt.base_in(session)) {
