@@ -18,7 +18,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context as _, Result};
+use anyhow::{bail, Context as _, Result};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -58,6 +58,13 @@ pub struct BenchAppArgs {
     /// training window runs it (issue 6: the app stays responsive meanwhile).
     #[arg(long)]
     pub with_training: bool,
+    /// Scrub while the Record window records a live LSL stream: an outlet in
+    /// this process replays the demonstration at its recorded pace, and the
+    /// window's recorder (with online recognition when the session has a
+    /// model set) takes it in (issue 15: the app stays under 16 ms per frame
+    /// while recording). Needs liblsl.
+    #[arg(long)]
+    pub with_recording: bool,
     /// Open this session folder instead of simulating one demonstration: the
     /// open time is then reading it (every demonstration's frames) and
     /// scoring it, to the first frame drawn; the scrub is over its first
@@ -130,6 +137,9 @@ pub struct BenchAppReport {
     /// With `--with-training`: what trained in the background, and whether it
     /// was still running when the last frame was measured.
     pub background_training: Option<String>,
+    /// With `--with-recording`: what the Record window recorded meanwhile.
+    #[serde(default)]
+    pub background_recording: Option<String>,
 }
 
 /// Runs the benchmark and prints it.
@@ -326,9 +336,17 @@ pub fn measure(args: &BenchAppArgs) -> Result<BenchAppReport> {
         true => Some(start_background_training(args.seed)?),
         false => None,
     };
+    let live = match args.with_recording {
+        true => Some(start_background_recording(&mut headless)?),
+        false => None,
+    };
     for &span in &ZOOM_SPANS {
         zooms.push(scrub(&mut headless, &probe, &axis, span.min(duration), n, size[0])?);
     }
+    let background_recording = match live {
+        Some(live) => Some(finish_background_recording(&mut headless, live)?),
+        None => None,
+    };
     let background_training = background.as_mut().map(|(run, what)| {
         let running = run.poll().end.is_none();
         run.cancel();
@@ -351,6 +369,7 @@ pub fn measure(args: &BenchAppArgs) -> Result<BenchAppReport> {
         zooms,
         threads: rayon::current_num_threads(),
         background_training,
+        background_recording,
     })
 }
 
@@ -405,6 +424,72 @@ fn scrub(
         plot_points_max: points_max,
         plot_columns,
     })
+}
+
+/// The outlet side of `--with-recording`: its thread and stop flag.
+struct LiveReplay {
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    thread: std::thread::JoinHandle<Result<u64, String>>,
+}
+
+/// Publishes the open demonstration as an LSL stream replayed (looped) at
+/// its recorded pace, and starts the Record window's recorder on it; waits
+/// until the first samples have arrived, so every scrub frame is measured
+/// while recording.
+fn start_background_recording(headless: &mut Headless) -> Result<LiveReplay> {
+    use crate::ingest::live;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let lsl = crate::ingest::lsl::Lsl::load().context("--with-recording needs liblsl")?;
+    let loaded = headless.app().session().context("no session is open")?;
+    let session = loaded.session.clone();
+    let demo = session.demonstrations.first().context("no demonstration to stream")?.clone();
+    let name = format!("grasplab-bench-app-{}", std::process::id());
+    let info = live::publish(&lsl, &session.profile, &name, session.profile.frame_rate_hz, "bench-app")?;
+    let outlet = info.outlet()?;
+    let stop = std::sync::Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let thread =
+        std::thread::spawn(move || live::replay(&lsl, &outlet, &demo, 1.0, true, &flag).map_err(|e| e.to_string()));
+    let user = session.users.first().map_or_else(|| "bench".to_string(), |u| u.id.clone());
+    let req = crate::app::live_record::RecordRequest { stream: name, user, labels: Vec::new(), wait_s: 10.0 };
+    let window = headless.app_mut().record_window_mut();
+    window.open = true;
+    window.start(&session, req);
+    let t = Instant::now();
+    loop {
+        headless.frame();
+        let rec = headless.app_mut().record_window_mut().recording().map(|r| (r.frames, r.finished));
+        match rec {
+            Some((frames, _)) if frames > 0 => break,
+            Some((_, true)) | None => {
+                stop.store(true, Ordering::Relaxed);
+                bail!("the Record window's recorder ended before a sample arrived");
+            }
+            _ if t.elapsed().as_secs() > 20 => {
+                stop.store(true, Ordering::Relaxed);
+                bail!("no sample reached the Record window within 20 s");
+            }
+            _ => std::thread::sleep(std::time::Duration::from_millis(20)),
+        }
+    }
+    Ok(LiveReplay { stop, thread })
+}
+
+/// Stops the recorder and the outlet; says what was recorded while scrubbing.
+fn finish_background_recording(headless: &mut Headless, live: LiveReplay) -> Result<String> {
+    let (frames, segments, latency) = {
+        let r = headless.app_mut().record_window_mut().recording().context("the recording is gone")?;
+        (r.frames, r.segments.len(), r.median_latency())
+    };
+    headless.app_mut().record_window_mut().stop();
+    live.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    let pushed = live.thread.join().map_err(|_| anyhow::anyhow!("the outlet thread panicked"))?;
+    let pushed = pushed.map_err(|e| anyhow::anyhow!("the outlet failed: {e}"))?;
+    Ok(format!(
+        "the Record window recorded {frames} frames of a live LSL stream ({pushed} sent) meanwhile, {segments} \
+         segments decided online{}",
+        latency.map_or(String::new(), |l| format!(", latency median {:.0} ms", l * 1000.0))
+    ))
 }
 
 /// Starts the training window's runner on the simulated thesis corpus with
@@ -483,6 +568,9 @@ pub fn render(r: &BenchAppReport) -> String {
             z.plot_columns,
         );
     }
+    if let Some(b) = &r.background_recording {
+        s += &format!("while recording: {b}\n");
+    }
     if let Some(b) = &r.background_training {
         s += &format!("while scrubbing: {b}\n");
     }
@@ -527,6 +615,34 @@ mod tests {
         }
     }
 
+    /// With a live stream recorded by the Record window meanwhile (needs
+    /// liblsl; skipped without it unless GRASPLAB_REQUIRE_LSL): every frame
+    /// is drawn while recording, and the report says how much arrived.
+    #[test]
+    fn the_benchmark_scrubs_while_the_record_window_records() {
+        if let Err(e) = crate::ingest::lsl::Lsl::load() {
+            assert!(std::env::var_os("GRASPLAB_REQUIRE_LSL").is_none(), "liblsl is required here: {e}");
+            eprintln!("skipped: {e}");
+            return;
+        }
+        let args = BenchAppArgs {
+            seconds: 30.0,
+            frames: 3,
+            width: 1000.0,
+            height: 800.0,
+            seed: 2,
+            json: false,
+            with_training: false,
+            with_recording: true,
+            session: None,
+            window: false,
+        };
+        let r = measure(&args).expect("the benchmark runs while recording");
+        let b = r.background_recording.as_deref().expect("says what was recorded");
+        assert!(b.contains("the Record window recorded") && !b.contains("recorded 0 frames"), "{b}");
+        assert!(render(&r).contains("while recording:"));
+    }
+
     #[test]
     fn a_session_folder_is_opened_and_timed_to_its_first_frame() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sessions/sample");
@@ -538,6 +654,7 @@ mod tests {
             seed: 2,
             json: false,
             with_training: false,
+            with_recording: false,
             session: Some(dir.clone()),
             window: false,
         };
@@ -559,6 +676,7 @@ mod tests {
             seed: 2,
             json: false,
             with_training: false,
+            with_recording: false,
             session: None,
             window: false,
         };

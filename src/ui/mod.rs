@@ -553,6 +553,11 @@ impl GraspApp {
         &self.channels
     }
 
+    /// The Record window (`bench app --with-recording` starts a recording in it).
+    pub fn record_window_mut(&mut self) -> &mut record::RecordWindow {
+        &mut self.windows.record
+    }
+
     /// The channel plots' panel state (which channels are shown).
     pub fn channels_mut(&mut self) -> &mut channels::ChannelPanel {
         &mut self.channels

@@ -126,8 +126,7 @@ impl RecordWindow {
                             labels,
                             wait_s: 5.0,
                         };
-                        self.recording = Some(LiveRecording::start(s, req));
-                        self.status = "Looking for the stream…".into();
+                        self.start(s, req);
                     }
                 }
             }
@@ -159,6 +158,25 @@ impl RecordWindow {
 }
 
 impl RecordWindow {
+    /// Starts recording `req` into `session` (the Start button's action;
+    /// `grasplab bench app --with-recording` calls it too).
+    pub fn start(&mut self, session: &crate::data::Session, req: RecordRequest) {
+        self.recording = Some(LiveRecording::start(session, req));
+        self.status = "Looking for the stream…".into();
+    }
+
+    /// The recording under way or just ended.
+    pub fn recording(&self) -> Option<&LiveRecording> {
+        self.recording.as_ref()
+    }
+
+    /// Asks the recording under way to stop.
+    pub fn stop(&self) {
+        if let Some(r) = &self.recording {
+            r.stop();
+        }
+    }
+
     /// Takes the recorder's news, also while the window is closed; a
     /// finished recording joins the session through the command path.
     fn poll(&mut self, commands: &mut Vec<Command>) {
