@@ -733,23 +733,23 @@ mod tests {
         }
     }
 
-    #[test]
-    fn an_adaptation_run_scores_the_user_before_and_after() {
-        let s = sample();
+    /// A request adapting the sample's first model set to its first user's
+    /// training demonstrations, scored on that user's test split.
+    fn first_users_request(s: &Session, name: &str, curve: Vec<usize>) -> AdaptRequest {
         let base = s.model_sets.first().expect("the sample has a model set").name.clone();
         let user = s.demonstrations[0].user.clone();
         let of = |ids: &[String]| -> Vec<String> {
             ids.iter().filter(|id| s.demonstration(id).is_some_and(|d| d.user == user)).cloned().collect()
         };
-        let req = AdaptRequest {
-            name: "a".into(),
-            base: base.clone(),
-            user: user.clone(),
-            adapt_ids: of(&s.split.train),
-            test_ids: of(&s.split.test),
-            options: AdaptOptions::default(),
-            curve: Vec::new(),
-        };
+        let (adapt_ids, test_ids) = (of(&s.split.train), of(&s.split.test));
+        AdaptRequest { name: name.into(), base, user, adapt_ids, test_ids, options: AdaptOptions::default(), curve }
+    }
+
+    #[test]
+    fn an_adaptation_run_scores_the_user_before_and_after() {
+        let s = sample();
+        let req = first_users_request(&s, "a", Vec::new());
+        let (base, user) = (req.base.clone(), req.user.clone());
         let mut run = TrainingRun::start_adaptation(Arc::clone(&s), req.clone()).expect("starts");
         assert_eq!(run.wait().end, Some(RunEnd::Finished));
         let r = run.take_results().pop().expect("one result");
@@ -779,22 +779,9 @@ mod tests {
     #[test]
     fn an_adaptation_curve_adapts_once_per_count() {
         let s = sample();
-        let base = s.model_sets.first().expect("the sample has a model set").name.clone();
-        let user = s.demonstrations[0].user.clone();
-        let of = |ids: &[String]| -> Vec<String> {
-            ids.iter().filter(|id| s.demonstration(id).is_some_and(|d| d.user == user)).cloned().collect()
-        };
-        let adapt_ids = of(&s.split.train);
+        let req = first_users_request(&s, "c", vec![1, 2]);
+        let adapt_ids = req.adapt_ids.clone();
         assert!(adapt_ids.len() >= 2, "{adapt_ids:?}");
-        let req = AdaptRequest {
-            name: "c".into(),
-            base,
-            user: user.clone(),
-            adapt_ids: adapt_ids.clone(),
-            test_ids: of(&s.split.test),
-            options: AdaptOptions::default(),
-            curve: vec![1, 2],
-        };
         let mut run = TrainingRun::start_adaptation(Arc::clone(&s), req).expect("starts");
         assert_eq!(run.wait().end, Some(RunEnd::Finished));
         let results = run.take_results();

@@ -615,6 +615,23 @@ mod tests {
         }
     }
 
+    /// A minute at 100 Hz in a 1000x800 window, `frames` per zoom level,
+    /// headless, nothing in the background.
+    fn small_args(frames: usize) -> BenchAppArgs {
+        BenchAppArgs {
+            seconds: 60.0,
+            frames,
+            width: 1000.0,
+            height: 800.0,
+            seed: 2,
+            json: false,
+            with_training: false,
+            with_recording: false,
+            session: None,
+            window: false,
+        }
+    }
+
     /// With a live stream recorded by the Record window meanwhile (needs
     /// liblsl; skipped without it unless GRASPLAB_REQUIRE_LSL): every frame
     /// is drawn while recording, and the report says how much arrived.
@@ -625,18 +642,7 @@ mod tests {
             eprintln!("skipped: {e}");
             return;
         }
-        let args = BenchAppArgs {
-            seconds: 30.0,
-            frames: 3,
-            width: 1000.0,
-            height: 800.0,
-            seed: 2,
-            json: false,
-            with_training: false,
-            with_recording: true,
-            session: None,
-            window: false,
-        };
+        let args = BenchAppArgs { seconds: 30.0, with_recording: true, ..small_args(3) };
         let r = measure(&args).expect("the benchmark runs while recording");
         let b = r.background_recording.as_deref().expect("says what was recorded");
         assert!(b.contains("the Record window recorded") && !b.contains("recorded 0 frames"), "{b}");
@@ -646,18 +652,7 @@ mod tests {
     #[test]
     fn a_session_folder_is_opened_and_timed_to_its_first_frame() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sessions/sample");
-        let args = BenchAppArgs {
-            seconds: 60.0,
-            frames: 2,
-            width: 1000.0,
-            height: 800.0,
-            seed: 2,
-            json: false,
-            with_training: false,
-            with_recording: false,
-            session: Some(dir.clone()),
-            window: false,
-        };
+        let args = BenchAppArgs { session: Some(dir.clone()), ..small_args(2) };
         let r = measure(&args).expect("the benchmark opens the sample");
         let sample = crate::data::Session::load(&dir).expect("the sample loads");
         assert_eq!(r.session, sample.demonstrations.len());
@@ -668,18 +663,7 @@ mod tests {
 
     #[test]
     fn the_benchmark_runs_headless_and_plots_at_most_a_point_per_column() {
-        let args = BenchAppArgs {
-            seconds: 60.0,
-            frames: 3,
-            width: 1000.0,
-            height: 800.0,
-            seed: 2,
-            json: false,
-            with_training: false,
-            with_recording: false,
-            session: None,
-            window: false,
-        };
+        let args = small_args(3);
         let r = measure(&args).expect("the benchmark runs");
         assert_eq!(r.session, 1);
         assert_eq!(r.demo_frames, 6_000);

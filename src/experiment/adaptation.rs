@@ -135,15 +135,19 @@ impl UserResult {
         if demos == 0 {
             return Some(self.without);
         }
-        self.cells
-            .iter()
-            .find(|c| {
-                c.demos == demos
-                    && c.method == column.method
-                    && c.shape == column.shape
-                    && c.unsupervised == column.unsupervised
-            })
-            .and_then(|c| c.accuracy)
+        self.cell(demos, column).and_then(|c| c.accuracy)
+    }
+
+    /// The adapted system of one column from `demos` demonstrations.
+    pub fn cell(&self, demos: usize, column: &Column) -> Option<&Cell> {
+        self.cells.iter().find(|c| c.demos == demos && c.column() == *column)
+    }
+}
+
+impl Cell {
+    /// The table column the cell belongs to.
+    pub fn column(&self) -> Column {
+        Column { method: self.method, shape: self.shape, unsupervised: self.unsupervised }
     }
 }
 
@@ -354,17 +358,7 @@ pub fn markdown(r: &AdaptationReport) -> String {
             let _ = writeln!(s, "gap closed with 5 demonstrations: {}", closed.join(", "));
             let times: Vec<String> = cols
                 .iter()
-                .filter_map(|col| {
-                    u.cells
-                        .iter()
-                        .find(|c| {
-                            c.demos == 5
-                                && c.method == col.method
-                                && c.shape == col.shape
-                                && c.unsupervised == col.unsupervised
-                        })
-                        .map(|c| format!("{} {:.3} s", col.short(), c.seconds))
-                })
+                .filter_map(|col| u.cell(5, col).map(|c| format!("{} {:.3} s", col.short(), c.seconds)))
                 .collect();
             let _ = writeln!(s, "adaptation time from 5 demonstrations: {}", times.join(", "));
         }
@@ -388,12 +382,7 @@ pub fn markdown(r: &AdaptationReport) -> String {
         let refused: Vec<String> = u
             .cells
             .iter()
-            .filter_map(|c| {
-                c.error.as_ref().map(|e| {
-                    let col = Column { method: c.method, shape: c.shape, unsupervised: c.unsupervised };
-                    format!("{} {} demos: {e}", col.short(), c.demos)
-                })
-            })
+            .filter_map(|c| c.error.as_ref().map(|e| format!("{} {} demos: {e}", c.column().short(), c.demos)))
             .collect();
         for e in refused {
             let _ = writeln!(s, "refused: {e}");
