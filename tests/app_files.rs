@@ -423,13 +423,24 @@ fn a_recording_from_a_live_stream_joins_the_session_and_is_shown() {
     }
     h.get_by_label("Start recording").click();
     let t0 = std::time::Instant::now();
+    // While it records, the main panels show the stream: the live tier
+    // with the prompt, the samples so far.
+    let mut live_frames = 0;
     // The outlet plays the demonstration at 10x and closes: the recording ends by itself.
     while h.query_by_label_contains("Recorded:").is_none() {
         assert!(h.query_by_label_contains("Not recorded:").is_none(), "the recording failed");
         assert!(t0.elapsed().as_secs() < 60, "the recording never ended");
         std::thread::sleep(std::time::Duration::from_millis(50));
         h.step();
+        if h.query_by_label_contains("Prompted grasps: PoS  Tip").is_some() {
+            let live = h.state_mut().record_window_mut().live().map(|r| (r.live.frame_count(), r.axis.len()));
+            if let Some((frames, axis)) = live {
+                assert_eq!(frames, axis, "the time axis grows with the samples");
+                live_frames = live_frames.max(frames);
+            }
+        }
     }
+    assert!(live_frames > 0, "the main panels never showed the recording under way");
     h.run();
     let _ = outlet.wait();
     let state = h.state().state();
@@ -439,6 +450,10 @@ fn a_recording_from_a_live_stream_joins_the_session_and_is_shown() {
     assert_eq!(added.id, "Live_live_1");
     assert_eq!(added.raw, first.raw, "every sample, as sent");
     assert_eq!(added.transcription, ["PoS", "RLS", "Tip", "RLS"]);
+    // With a model set, the online hypothesis comes with it, to accept or correct.
+    if let Some(set) = l.session.model_sets.last() {
+        assert_eq!(added.hypothesis.as_ref().map(|h| h.model_set.as_str()), Some(set.name.as_str()));
+    }
     // Shown for correction, as an unsaved (undoable) change.
     assert_eq!(state.view.demo(l).map(|d| d.id.as_str()), Some("Live_live_1"));
 }

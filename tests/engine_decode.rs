@@ -64,8 +64,8 @@ fn a_latency_bound_is_kept_and_the_output_still_tiles_the_frames() {
     let bound = 30;
     for (obs, _, _) in &t.demos {
         let (segs, lag) = stream(&t, &n, DecodeConfig { max_latency: Some(bound), ..Default::default() }, obs);
-        // A segment is forced out once its start is `bound` frames old; it
-        // can end at most then, and the check runs every few frames.
+        // The best path's oldest segment is forced out once it ended `bound`
+        // frames ago, and the check runs every few frames.
         assert!(lag.iter().all(|&l| l <= bound + 8), "lags {lag:?}");
         assert_eq!(segs.first().map(|s| s.start), Some(0));
         assert_eq!(segs.last().map(|s| s.end), Some(obs.len() - 1));
@@ -73,6 +73,36 @@ fn a_latency_bound_is_kept_and_the_output_still_tiles_the_frames() {
             assert_eq!(w[0].end + 1, w[1].start);
         }
     }
+}
+
+/// A margin wider than any score gap keeps every path: the exact result,
+/// decided when the exact decoder decides. A narrow one decides sooner and
+/// still tiles the frames.
+#[test]
+fn a_decision_margin_decides_sooner_and_a_wide_one_changes_nothing() {
+    let t = task();
+    let n = net(&t);
+    let (mut exact_lag, mut narrow_lag) = (Vec::new(), Vec::new());
+    for (obs, _, _) in &t.demos {
+        let exact = stream(&t, &n, DecodeConfig::default(), obs);
+        let wide = stream(&t, &n, DecodeConfig { decision_margin: Some(1e12), ..Default::default() }, obs);
+        assert_eq!(wide, exact);
+        let (segs, lag) = stream(&t, &n, DecodeConfig { decision_margin: Some(1.0), ..Default::default() }, obs);
+        assert_eq!(segs.first().map(|s| s.start), Some(0));
+        assert_eq!(segs.last().map(|s| s.end), Some(obs.len() - 1));
+        for w in segs.windows(2) {
+            assert_eq!(w[0].end + 1, w[1].start);
+        }
+        exact_lag.extend(exact.1);
+        narrow_lag.extend(lag);
+    }
+    let mean = |v: &[usize]| v.iter().sum::<usize>() as f64 / v.len().max(1) as f64;
+    assert!(
+        mean(&narrow_lag) < mean(&exact_lag),
+        "a narrow margin waited {:.1} frames on average, the exact decoder {:.1}",
+        mean(&narrow_lag),
+        mean(&exact_lag)
+    );
 }
 
 #[test]

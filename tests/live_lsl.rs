@@ -176,8 +176,10 @@ fn a_pylsl_outlet_is_recorded_sample_for_sample_and_online_equals_offline() {
     for (a, b) in got.timestamps.iter().zip(&sent.timestamps) {
         assert!((a - (b - t0) / 10.0).abs() < 1e-4, "{a} vs {}", (b - t0) / 10.0);
     }
-    // The online hypothesis is what recognize gives on the saved recording.
+    // The online hypothesis is what recognize gives on the saved recording,
+    // and is saved with it (to accept as the reference or correct).
     assert!(r.stdout.contains("recognize on the saved recording gives the same segments"), "{}", r.stdout);
+    assert_eq!(got.hypothesis.as_ref().map(|h| h.model_set.as_str()), Some("live"));
     assert_eq!(online_line(&r.stdout), recognized(&dir, "live1"));
 }
 
@@ -330,4 +332,19 @@ fn bench_live_streams_a_few_seconds_without_losing_a_sample() {
         r.stdout
     );
     assert!(r.stdout.contains("(identical)"), "without a latency bound online equals batch: {}", r.stdout);
+}
+
+/// `bench live --offline` needs no liblsl: the decision latency in stream
+/// time, and the online hypothesis against the batch decoder's; a margin
+/// wider than any score gap changes nothing.
+#[test]
+fn bench_live_offline_times_decisions_without_lsl() {
+    for extra in [&[][..], &["--margin", "1e12"][..]] {
+        let mut args = vec!["bench", "live", "--offline", "--minutes", "0.3"];
+        args.extend_from_slice(extra);
+        let r = grasplab(args);
+        assert!(r.ok, "{}\n{}", r.stdout, r.stderr);
+        assert!(r.stdout.contains("decision latency (stream time, no transport): median"), "{}", r.stdout);
+        assert!(r.stdout.contains("(identical)"), "{extra:?}: {}", r.stdout);
+    }
 }

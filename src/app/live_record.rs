@@ -9,8 +9,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
 use std::sync::Arc;
 
+use crate::app::time::TimeAxis;
 use crate::data::timing::{GapParams, GapReport};
-use crate::data::Session;
+use crate::data::{Demonstration, RawFrames, Session};
 use crate::ingest::live::{self, ChannelMap, LiveEvent, RecordConfig};
 use crate::ingest::lsl::Lsl;
 use crate::ingest::{DemoImport, SplitJoin};
@@ -28,6 +29,9 @@ pub struct RecordRequest {
     pub labels: Vec<String>,
     /// Seconds to look for the stream.
     pub wait_s: f64,
+    /// Decide segments once the paths within this log score agree
+    /// (`grasplab record --margin`); `None`: the exact decision.
+    pub margin: Option<f64>,
 }
 
 enum Msg {
@@ -63,7 +67,20 @@ pub struct LiveRecording {
     pub at_s: f64,
     /// Whether the recorder thread has ended.
     pub finished: bool,
+    /// The recording so far, for the live views (hand, pads, channel
+    /// plots): every sample that arrived, not yet in the session.
+    pub live: Demonstration,
+    /// The live recording's time axis, grown with it.
+    pub axis: TimeAxis,
+    /// The online hypothesis so far, as a tier.
+    pub tier: Vec<Segment>,
+    /// What is being recorded, as the live views' caption says it.
+    pub request: RecordRequest,
 }
+
+/// The id of the live recording while it is made (the saved one gets
+/// `USER_live_N`).
+pub const LIVE_ID: &str = "(recording)";
 
 impl LiveRecording {
     /// Starts recording `req` into a copy of `session` in a background thread.
@@ -72,11 +89,42 @@ impl LiveRecording {
         let stop = Arc::new(AtomicBool::new(false));
         let session = session.clone();
         let flag = stop.clone();
+        let profile = &session.profile;
+        let live = Demonstration {
+            id: LIVE_ID.to_string(),
+            user: req.user.clone(),
+            timestamps: Vec::new(),
+            raw: RawFrames { channels: profile.channel_count(), data: Vec::new() },
+            profile: profile.name.clone(),
+            transcription: req.labels.clone(),
+            reference: None,
+            truth: None,
+            hypothesis: None,
+        };
+        let axis = TimeAxis::new(&[], profile.frame_rate_hz.recip());
+        let request = req.clone();
         std::thread::spawn(move || {
             let out = run(&session, &req, &flag, &tx).map_err(|e| format!("{e:#}"));
             let _ = tx.send(Msg::Done(out));
         });
-        Self { stop, rx, messages: Vec::new(), segments: Vec::new(), frames: 0, at_s: 0.0, finished: false }
+        Self {
+            stop,
+            rx,
+            messages: Vec::new(),
+            segments: Vec::new(),
+            frames: 0,
+            at_s: 0.0,
+            finished: false,
+            live,
+            axis,
+            tier: Vec::new(),
+            request,
+        }
+    }
+
+    /// Whether the recorder is still running (the live views show it).
+    pub fn is_live(&self) -> bool {
+        !self.finished
     }
 
     /// Asks the recorder to stop (it then ends and hands the recording back).
@@ -91,7 +139,13 @@ impl LiveRecording {
             match m {
                 Msg::Started(s) => self.messages.push(s),
                 Msg::Event(LiveEvent::Segment { segment, start_s, end_s, latency_s }) => {
+                    self.tier.push(segment.clone());
                     self.segments.push(LiveSegment { segment, start_s, end_s, latency_s })
+                }
+                Msg::Event(LiveEvent::Samples { timestamps, data }) => {
+                    self.axis.extend(&timestamps);
+                    self.live.timestamps.extend_from_slice(&timestamps);
+                    self.live.raw.data.extend_from_slice(&data);
                 }
                 Msg::Event(LiveEvent::Progress { frames, at_s }) => {
                     self.frames = frames;
@@ -228,6 +282,10 @@ fn run(
             let _ = tx.send(Msg::Started("no model set: recording without recognition".into()));
         }
     }
+    let models = match req.margin {
+        Some(g) => models.map(|m| m.with_margin(g)),
+        None => models,
+    };
     let recognizer = match &models {
         Some(m) => Some(m.recognizer(period)?),
         None => None,
@@ -242,7 +300,7 @@ fn run(
         anyhow::bail!("no sample arrived: nothing recorded");
     }
     let id = live::new_id(session, &req.user);
-    let demo = live::to_demonstration(session, &cap, &id, &req.user, &req.labels);
+    let demo = live::to_demonstration(session, &cap, &id, &req.user, &req.labels, models.as_ref().map(|m| m.tm.name.as_str()));
     let new_users = live::new_users(session, &req.user);
     let gaps = GapReport::of(&demo.timestamps, &GapParams::default());
     let notes = vec![format!("{id}: {} frames, {:.2} s, {}", demo.frame_count(), demo.duration(), gaps.summary())];

@@ -14,6 +14,8 @@ pub struct TimeAxis {
     times: Vec<f64>,
     /// The nominal frame period, for the end of the last frame.
     period: f64,
+    /// The first frame's absolute timestamp (for [`TimeAxis::extend`]).
+    origin: f64,
 }
 
 impl TimeAxis {
@@ -30,7 +32,28 @@ impl TimeAxis {
                 times[i] = times[i - 1];
             }
         }
-        Self { times, period }
+        Self { times, period, origin: t0 }
+    }
+
+    /// Appends frames at these absolute timestamps (on the clock of
+    /// [`TimeAxis::new`]'s): a live recording's axis grows chunk by chunk
+    /// without being rebuilt.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    pub fn extend(&mut self, timestamps: &[f64]) {
+        if self.times.is_empty() {
+            if let Some(&t0) = timestamps.first() {
+                self.origin = t0;
+            }
+        }
+        for &t in timestamps {
+            let rel = t - self.origin;
+            // The same guard as `new`: never earlier than the frame before.
+            let rel = match self.times.last() {
+                Some(&last) if !(rel >= last) => last,
+                _ => rel,
+            };
+            self.times.push(rel);
+        }
     }
 
     /// Number of frames.

@@ -50,6 +50,15 @@ pub struct BenchLiveArgs {
     /// decoder's (the agreement is printed).
     #[arg(long, value_name = "MS")]
     pub max_latency_ms: Option<f64>,
+    /// Decide a segment once every path within this log score of the best
+    /// agrees on it (paths further down that disagree are dropped).
+    #[arg(long)]
+    pub margin: Option<f64>,
+    /// Push the frames into the online recogniser as fast as it takes them,
+    /// without LSL: the decision latency in stream frames (times the period),
+    /// without transport, in seconds rather than minutes of wall time.
+    #[arg(long)]
+    pub offline: bool,
     /// Print each segment as it is decided.
     #[arg(long)]
     pub segments: bool,
@@ -68,7 +77,8 @@ fn median_p90_max(mut v: Vec<f64>) -> Option<(f64, f64, f64)> {
 pub fn run(a: &BenchLiveArgs) -> Result<()> {
     super::checks::positive("--minutes", a.minutes)?;
     super::checks::positive("--rate", a.rate)?;
-    let lsl = Lsl::load()?;
+    // `--offline` needs no liblsl.
+    let lsl = if a.offline { None } else { Some(Lsl::load()?) };
     let start = Instant::now();
     let (session, tm) = match &a.session {
         Some(dir) => {
@@ -130,9 +140,6 @@ pub fn run(a: &BenchLiveArgs) -> Result<()> {
             }
         }
     }
-    let name = format!("grasplab-bench-{}", std::process::id());
-    let info = live::publish(&lsl, &session.profile, &name, a.rate, &name)?;
-    let stop = AtomicBool::new(false);
     let mut tm = tm;
     if let Some(b) = a.beam {
         super::checks::positive("--beam", b)?;
@@ -143,7 +150,17 @@ pub fn run(a: &BenchLiveArgs) -> Result<()> {
         super::checks::positive("--max-latency-ms", ms)?;
         models = models.bounded((ms / 1000.0 * a.rate).round().max(1.0) as usize);
     }
+    if let Some(m) = a.margin {
+        super::checks::positive("--margin", m)?;
+        models = models.with_margin(m);
+    }
     let period = 1.0 / a.rate;
+    let Some(lsl) = lsl else {
+        return offline(&session, &models, &frames, total, period, &user, a.segments);
+    };
+    let name = format!("grasplab-bench-{}", std::process::id());
+    let info = live::publish(&lsl, &session.profile, &name, a.rate, &name)?;
+    let stop = AtomicBool::new(false);
     let (sent, cap) = std::thread::scope(|scope| -> Result<(u64, live::Capture)> {
         let sender = scope.spawn(|| -> Result<u64> {
             let outlet = info.outlet()?;
@@ -215,32 +232,91 @@ pub fn run(a: &BenchLiveArgs) -> Result<()> {
         None => println!("no segment was decided while streaming ({} at the end)", cap.decided_at_end),
     }
     if cap.recognition_error.is_none() && !cap.timestamps.is_empty() {
-        // The batch decoder (recognize's path) on the same recording.
-        let mut s = session.clone();
-        let d = live::to_demonstration(&s, &cap, "bench-live-recording", &user, &[]);
-        s.demonstrations.push(d);
-        let demo = s.demonstrations.last().ok_or_else(|| anyhow!("no recording"))?;
-        let batch = pipeline::recognize(&s, &models.tm, &[demo])?;
-        let per_frame = |segs: &[crate::model::Segment]| -> Vec<String> {
-            let mut v = vec![String::new(); cap.timestamps.len()];
-            for seg in segs {
-                for f in v.iter_mut().take(seg.end + 1).skip(seg.start) {
-                    f.clone_from(&seg.label);
-                }
-            }
-            v
-        };
-        if let Some(b) = batch.first() {
-            let (on, off) = (per_frame(&cap.segments), per_frame(&b.segments));
-            let same = on.iter().zip(&off).filter(|(x, y)| x == y).count();
-            println!(
-                "online vs the batch decoder on the same recording: {} and {} segments, {:.1} % of frames with the same label{}",
-                cap.segments.len(),
-                b.segments.len(),
-                100.0 * same as f64 / on.len().max(1) as f64,
-                if cap.segments == b.segments { " (identical)" } else { "" }
-            );
-        }
+        compare_with_batch(&session, &models, &cap, &user)?;
     }
     Ok(())
+}
+
+/// Prints how the online hypothesis of `cap` compares with the batch
+/// decoder's (recognize's path) on the same recording.
+fn compare_with_batch(session: &Session, models: &OnlineModels, cap: &live::Capture, user: &str) -> Result<()> {
+    let mut s = session.clone();
+    let d = live::to_demonstration(&s, cap, "bench-live-recording", user, &[], None);
+    s.demonstrations.push(d);
+    let demo = s.demonstrations.last().ok_or_else(|| anyhow!("no recording"))?;
+    let batch = pipeline::recognize(&s, &models.tm, &[demo])?;
+    let per_frame = |segs: &[crate::model::Segment]| -> Vec<String> {
+        let mut v = vec![String::new(); cap.timestamps.len()];
+        for seg in segs {
+            for f in v.iter_mut().take(seg.end + 1).skip(seg.start) {
+                f.clone_from(&seg.label);
+            }
+        }
+        v
+    };
+    if let Some(b) = batch.first() {
+        let (on, off) = (per_frame(&cap.segments), per_frame(&b.segments));
+        let same = on.iter().zip(&off).filter(|(x, y)| x == y).count();
+        println!(
+            "online vs the batch decoder on the same recording: {} and {} segments, {:.1} % of frames with the same label{}",
+            cap.segments.len(),
+            b.segments.len(),
+            100.0 * same as f64 / on.len().max(1) as f64,
+            if cap.segments == b.segments { " (identical)" } else { "" }
+        );
+    }
+    Ok(())
+}
+
+/// `bench live --offline`: the frames pushed straight into the recogniser;
+/// latency in frames of the stream (a segment's last frame to the frame
+/// after which it was decided), times the period.
+fn offline(
+    session: &Session,
+    models: &OnlineModels,
+    frames: &[Vec<f64>],
+    total: u64,
+    period: f64,
+    user: &str,
+    show: bool,
+) -> Result<()> {
+    let start = Instant::now();
+    let mut r = models.recognizer(period)?;
+    let mut cap = live::Capture::default();
+    for k in 0..total as usize {
+        let f = &frames[k % frames.len()];
+        let t = k as f64 * period;
+        cap.timestamps.push(t);
+        cap.data.extend_from_slice(f);
+        for s in r.push(t, f)? {
+            let lat = (k - s.end.min(k)) as f64 * period;
+            if show {
+                println!("  {:8.2} {:8.2} s  {:<8} decided {:.0} ms after its end", s.start as f64 * period, (s.end + 1) as f64 * period, s.label, lat * 1000.0);
+            }
+            cap.latencies.push(lat);
+            cap.segments.push(s);
+        }
+    }
+    let rest = r.finish()?;
+    cap.decided_at_end = rest.len();
+    cap.segments.extend(rest);
+    println!(
+        "pushed {total} frames ({:.1} min of stream at {:.0} Hz) in {:.1} s, without LSL",
+        total as f64 * period / 60.0,
+        1.0 / period,
+        start.elapsed().as_secs_f64()
+    );
+    match median_p90_max(cap.latencies.clone()) {
+        Some((m, p, x)) => println!(
+            "decision latency (stream time, no transport): median {:.0} ms, 90% {:.0} ms, max {:.0} ms over {} segments ({} more at the end); features wait {} frames",
+            m * 1000.0,
+            p * 1000.0,
+            x * 1000.0,
+            cap.latencies.len(),
+            cap.decided_at_end,
+            models.lookahead()
+        ),
+        None => println!("no segment was decided before the end ({} at the end)", cap.decided_at_end),
+    }
+    compare_with_batch(session, models, &cap, user)
 }

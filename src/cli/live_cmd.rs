@@ -104,6 +104,13 @@ pub struct RecordArgs {
     /// latency, but the hypothesis may then differ from `recognize`'s.
     #[arg(long, value_name = "MS")]
     pub max_latency_ms: Option<f64>,
+    /// Decide a segment once every path within this log score of the best
+    /// agrees on it (paths further down that disagree are dropped): sooner
+    /// than the exact decision, which waits for every path; a margin too
+    /// small makes the hypothesis differ from `recognize`'s (`grasplab bench
+    /// live --offline --margin M` measures both).
+    #[arg(long)]
+    pub margin: Option<f64>,
     /// Record without recognising.
     #[arg(long)]
     pub no_recognition: bool,
@@ -258,6 +265,9 @@ pub fn record(a: &RecordArgs) -> Result<()> {
     if let Some(ms) = a.max_latency_ms {
         super::checks::positive("--max-latency-ms", ms)?;
     }
+    if let Some(m) = a.margin {
+        super::checks::positive("--margin", m)?;
+    }
     let models: Option<OnlineModels> = if a.no_recognition {
         None
     } else {
@@ -269,6 +279,10 @@ pub fn record(a: &RecordArgs) -> Result<()> {
     let models = models.map(|m| {
         let m = match a.beam {
             Some(b) => m.with_beam(b),
+            None => m,
+        };
+        let m = match a.margin {
+            Some(g) => m.with_margin(g),
             None => m,
         };
         match a.max_latency_ms {
@@ -334,6 +348,7 @@ pub fn record(a: &RecordArgs) -> Result<()> {
             println!("clock jump at {at_s:.3} s ({what}, {by_s:+.3} s); the samples are kept")
         }
         LiveEvent::RecognitionStopped(m) => println!("recognition stopped: {m}; recording goes on"),
+        LiveEvent::Samples { .. } => {}
         LiveEvent::Progress { frames, at_s } => {
             if !quiet {
                 eprint!("\r{frames} frames, {at_s:.1} s   ");
@@ -356,7 +371,7 @@ pub fn record(a: &RecordArgs) -> Result<()> {
     if cap.timestamps.is_empty() {
         bail!("no sample arrived: nothing to save");
     }
-    let demo = live::to_demonstration(&session, &cap, &id, &a.user, &grasps);
+    let demo = live::to_demonstration(&session, &cap, &id, &a.user, &grasps, models.as_ref().map(|m| m.tm.name.as_str()));
     let report = GapReport::of(&demo.timestamps, &GapParams::default());
     println!(
         "recorded {id}: {} frames, {:.2} s, {}, {} clock jump{}",

@@ -20,7 +20,7 @@ use thiserror::Error;
 
 use super::lsl::{channels_of_xml, ChannelMeta, Inlet, Lsl, LslError, Outlet, StreamInfo};
 use crate::data::timing::{median_period, GAP_FACTOR};
-use crate::data::{Demonstration, DeviceProfile, RawFrames, Session, UserRecord};
+use crate::data::{Demonstration, DeviceProfile, Hypothesis, RawFrames, Session, UserRecord};
 use crate::model::{ClassRole, Segment};
 use crate::pipeline::online::OnlineRecognizer;
 
@@ -267,6 +267,13 @@ pub enum LiveEvent {
     },
     /// Recognition failed and stopped; recording goes on.
     RecognitionStopped(String),
+    /// A chunk's samples, as recorded (for a front end that draws them live).
+    Samples {
+        /// Their recording times (seconds since the first sample).
+        timestamps: Vec<f64>,
+        /// Their values in the profile's channel order, frame-major.
+        data: Vec<f64>,
+    },
     /// Samples arrived (after each chunk): the frame count and recording time.
     Progress {
         /// Frames so far.
@@ -358,6 +365,7 @@ pub fn record(
         }
         last_sample_at = now;
         let mut done = false;
+        let chunk_from = cap.timestamps.len();
         for (k, &stamp) in stamps.iter().enumerate() {
             let corrected = stamp + offset;
             let t0 = *first.get_or_insert(corrected);
@@ -407,6 +415,12 @@ pub fn record(
         // Segments are announced once per chunk, after its samples: the
         // decision time is when the front end can show it.
         let now = lsl.local_clock();
+        if cap.timestamps.len() > chunk_from {
+            on_event(&LiveEvent::Samples {
+                timestamps: cap.timestamps[chunk_from..].to_vec(),
+                data: cap.data[chunk_from * frame.len()..].to_vec(),
+            });
+        }
         for s in ready.drain(..) {
             announce(&mut cap, s, now, cfg.period, on_event);
         }
@@ -452,8 +466,17 @@ fn announce(cap: &mut Capture, s: Segment, now: f64, period: f64, on_event: &mut
 }
 
 /// The capture as a demonstration of `user` performing `grasps` (each
-/// followed by the session's release class, when it has one).
-pub fn to_demonstration(session: &Session, cap: &Capture, id: &str, user: &str, grasps: &[String]) -> Demonstration {
+/// followed by the session's release class, when it has one). With
+/// `model_set` (the set that recognised online), the online hypothesis is
+/// kept as the demonstration's, when recognition ran to the end.
+pub fn to_demonstration(
+    session: &Session,
+    cap: &Capture,
+    id: &str,
+    user: &str,
+    grasps: &[String],
+    model_set: Option<&str>,
+) -> Demonstration {
     let release = session.inventory.classes.iter().find(|c| c.role == ClassRole::Release).map(|c| c.name.clone());
     let transcription =
         grasps.iter().flat_map(|g| std::iter::once(g.clone()).chain(release.clone())).collect::<Vec<String>>();
@@ -466,7 +489,12 @@ pub fn to_demonstration(session: &Session, cap: &Capture, id: &str, user: &str, 
         transcription,
         reference: None,
         truth: None,
-        hypothesis: None,
+        hypothesis: match model_set {
+            Some(name) if cap.recognition_error.is_none() && !cap.segments.is_empty() => {
+                Some(Hypothesis { model_set: name.to_string(), segments: cap.segments.clone() })
+            }
+            _ => None,
+        },
     }
 }
 

@@ -140,7 +140,7 @@ pub fn prepare_xdf_import(session: &Session, path: &Path, opts: &XdfImportOption
             );
         }
         let cap = live::Capture { timestamps: ts, data, ..live::Capture::default() };
-        let d = live::to_demonstration(session, &cap, &id, &opts.user, &opts.labels);
+        let d = live::to_demonstration(session, &cap, &id, &opts.user, &opts.labels, None);
         let offsets = s.clock_offsets.len();
         notes.push(format!(
             "{id}: stream {:?}, {} samples, {:.2} s, {offsets} clock offset{} applied{}",

@@ -44,14 +44,21 @@ pub struct DecodeConfig {
     pub grammar_scale: f64,
     /// Prune tokens more than this below the frame's best (off when `None`).
     pub beam: Option<f64>,
-    /// Streaming only: force a decision when the oldest undecided frame is
-    /// this many frames old (off when `None`).
+    /// Streaming only: commit the best path's oldest undecided segment once
+    /// it ended this many frames ago, although other paths still disagree
+    /// (off when `None`).
     pub max_latency: Option<usize>,
+    /// Streaming only: decide a segment once every path within this log
+    /// score of the frame's best agrees on it, and drop the paths that do
+    /// not (off when `None`: every surviving path must agree). Unlike a
+    /// beam, nothing is pruned while paths are near: a model just entered,
+    /// `|insertion penalty|` below the best, lives on.
+    pub decision_margin: Option<f64>,
 }
 
 impl Default for DecodeConfig {
     fn default() -> Self {
-        Self { insertion_penalty: 0.0, grammar_scale: 1.0, beam: None, max_latency: None }
+        Self { insertion_penalty: 0.0, grammar_scale: 1.0, beam: None, max_latency: None, decision_margin: None }
     }
 }
 
@@ -282,8 +289,8 @@ pub struct Decoder<'a> {
     committed_end: usize,
     ready: Vec<Segment>,
     live_after_gc: usize,
-    /// Whether a latency bound forced a decision (the path may then be unable
-    /// to complete the grammar).
+    /// Whether a latency bound or a decision margin decided before every
+    /// path agreed (the path may then be unable to complete the grammar).
     forced: bool,
     /// Scratch buffers reused every frame.
     buf_entry: Vec<(f64, usize)>,
@@ -609,13 +616,21 @@ impl<'a> Decoder<'a> {
         // record is the committed one (or NONE, which means the same: nothing
         // new to commit), which is the usual case.
         let mut common: Option<u32> = None;
+        // With a decision margin only the paths near the best have a say.
+        let floor = match self.cfg.decision_margin {
+            Some(m) => {
+                let best = self.score.iter().chain(self.entry.iter().map(|(s, _)| s)).fold(LZERO, |a, &b| a.max(b));
+                (best - m).max(LSMALL)
+            }
+            None => LSMALL,
+        };
         let live = self
             .score
             .iter()
             .zip(&self.rec)
-            .filter(|(s, _)| **s > LSMALL)
+            .filter(|(s, _)| **s > floor)
             .map(|(_, r)| *r)
-            .chain(self.entry.iter().filter(|(s, _)| *s > LSMALL).map(|(_, r)| *r));
+            .chain(self.entry.iter().filter(|(s, _)| *s > floor).map(|(_, r)| *r));
         for r in live {
             let c = match common {
                 None => r,
@@ -629,12 +644,18 @@ impl<'a> Decoder<'a> {
         }
         if let Some(c) = common {
             if c != NONE && c != self.committed {
+                if floor > LSMALL {
+                    // The far paths that disagree can no longer be the answer
+                    // (and the kept ones may not reach the network's end).
+                    self.forced = true;
+                    self.keep_descendants_of(c);
+                }
                 self.commit(c);
             }
         }
         if let Some(lat) = self.cfg.max_latency {
             if self.frames.saturating_sub(self.committed_end) > lat {
-                self.force_decision();
+                self.force_decision(lat);
             }
         }
         if self.records.len() > 4096 + 2 * self.live_after_gc {
@@ -724,28 +745,43 @@ impl<'a> Decoder<'a> {
         out
     }
 
-    /// Commits the best token's oldest undecided record and drops every token
-    /// that does not descend from it.
-    fn force_decision(&mut self) {
+    /// Commits the best token's undecided records that ended more than `lat`
+    /// frames ago, and drops every token that does not descend from them.
+    fn force_decision(&mut self, lat: usize) {
         let mut best = (LZERO, NONE);
         for (s, r) in self.score.iter().zip(&self.rec) {
             if *s > best.0 {
                 best = (*s, *r);
             }
         }
+        // The newest record on the best path that ended more than `lat`
+        // frames ago: it and the older ones are due. The bound is on the wait
+        // after a segment's end, not on the segment's length: a long grasp
+        // is not cut short.
         let mut r = best.1;
-        let mut oldest = NONE;
+        let mut due = NONE;
         while r != NONE && r != self.committed {
-            oldest = r;
+            if self.frames.saturating_sub(self.records[r as usize].end as usize + 1) > lat {
+                due = r;
+                break;
+            }
             r = self.records[r as usize].prev;
         }
-        if oldest == NONE {
+        if due == NONE {
             return;
         }
         self.forced = true;
+        self.keep_descendants_of(due);
+        self.commit(due);
+    }
+
+    /// Drops every live token whose history does not pass through record
+    /// `r` (one after the committed record): the decision for `r` is then
+    /// the only one left.
+    fn keep_descendants_of(&mut self, r: u32) {
         let descends = |this: &Self, mut x: u32| {
             while x != NONE && x != this.committed {
-                if x == oldest {
+                if x == r {
                     return true;
                 }
                 x = this.records[x as usize].prev;
@@ -762,7 +798,6 @@ impl<'a> Decoder<'a> {
                 self.entry[k] = (LZERO, NONE);
             }
         }
-        self.commit(oldest);
     }
 
     /// Drops records no live token can reach and renumbers the rest.
@@ -866,7 +901,7 @@ pub fn decode(set: &ModelSet, net: &Network, obs: &ObsMatrix, cfg: &DecodeConfig
     if obs.is_empty() {
         return Err(DecodeError::NoPath(0));
     }
-    let mut d = Decoder::new(set, net, DecodeConfig { max_latency: None, ..cfg.clone() })?;
+    let mut d = Decoder::new(set, net, DecodeConfig { max_latency: None, decision_margin: None, ..cfg.clone() })?;
     for x in obs.frames() {
         d.push(x)?;
     }

@@ -117,6 +117,14 @@ impl OnlineModels {
         self
     }
 
+    /// Decides a segment once every path within `margin` (log score) of the
+    /// best agrees on it ([`DecodeConfig::decision_margin`]); paths further
+    /// down that disagree are dropped.
+    pub fn with_margin(mut self, margin: f64) -> Self {
+        self.spec.decode.decision_margin = Some(margin);
+        self
+    }
+
     /// The session's newest model set for `user`; `None` when it has none.
     pub fn newest(session: &Session, user: &str) -> Result<Option<Self>> {
         match session.model_sets.last() {

@@ -241,8 +241,9 @@ pub struct ChannelPanel {
     /// session is shown, when [`DEFAULT_CHANNELS`] are picked.
     chosen: Option<Vec<usize>>,
     cache: Vec<Cached>,
-    /// The frames under each plot column, for the view and width they were found for.
-    frames: Option<(TimeView, usize, ColumnFrames)>,
+    /// The frames under each plot column, for the demonstration (id and
+    /// frame count: a live recording grows), view and width they were found for.
+    frames: Option<((String, usize), TimeView, usize, ColumnFrames)>,
     /// The last frame's longest series (points) and plot width (pixel columns).
     last_points: (usize, usize),
     /// How far a plot's data area sat inside the plot widget last frame
@@ -343,8 +344,12 @@ impl ChannelPanel {
             .copied()
             .filter(|&c| c < profile.channels.len())
             .collect();
-        // Envelopes of channels no longer shown (or of another demonstration) go.
-        self.cache.retain(|e| e.demo == demo.id && e.dir == loaded.dir && chosen.contains(&e.channel));
+        // Envelopes of channels no longer shown, of another demonstration or
+        // of fewer frames (a live recording grows) go.
+        let frames = demo.frame_count();
+        self.cache.retain(|e| {
+            e.demo == demo.id && e.frames == frames && e.dir == loaded.dir && chosen.contains(&e.channel)
+        });
         let is_pad = |c: &usize| profile.channels[*c].kind == ChannelKind::TactilePad;
         let angles: Vec<usize> = chosen.iter().copied().filter(|c| !is_pad(c)).collect();
         let pads: Vec<usize> = chosen.iter().copied().filter(is_pad).collect();
@@ -426,10 +431,13 @@ impl ChannelPanel {
                 plot_widget(plot.name, plot.unit).show(ui, |plot_ui| {
                     plot_ui.set_plot_bounds_x(view.start..=view.end());
                     let columns = plot_ui.response().rect.width().floor().max(0.0) as usize;
-                    if !matches!(frames_cache, Some((v, n, _)) if *v == view && *n == columns) {
-                        *frames_cache = Some((view, columns, column_frames(plot.axis, &view, columns)));
+                    let shown = (demo.id.as_str(), plot.axis.len());
+                    let same = |(id, n): &(String, usize)| (id.as_str(), *n) == shown;
+                    if !matches!(frames_cache, Some((d, v, n, _)) if same(d) && *v == view && *n == columns) {
+                        let key = (demo.id.clone(), plot.axis.len());
+                        *frames_cache = Some((key, view, columns, column_frames(plot.axis, &view, columns)));
                     }
-                    let Some((_, _, under)) = frames_cache.as_ref() else { return (0, columns) };
+                    let Some((_, _, _, under)) = frames_cache.as_ref() else { return (0, columns) };
                     let mut points = 0;
                     for (k, &e) in entries.iter().enumerate() {
                         let entry = &mut cache[e];

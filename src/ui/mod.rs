@@ -13,7 +13,8 @@
 //!   [`scene`] cache of the users' hands;
 //! - [`timeline`]: the coloured reference and hypothesis tiers, the ruler, the
 //!   playhead, with the [`playback`] bar; [`channels`]: plots of chosen
-//!   channels under the timeline, on its time axis;
+//!   channels under the timeline, on its time axis; [`live_view`]: the same
+//!   panels fed by a recording under way (the [`record`] window's);
 //! - windows: [`dialogs`] (the recovery offer, the unsaved-changes question,
 //!   errors), [`inspector`] (recognition errors, over the [`confusion`]
 //!   matrix), [`training`], [`help`] (the [`shortcuts`], every key in one
@@ -32,6 +33,7 @@ pub mod headless;
 pub mod help;
 pub mod import_dialog;
 pub mod inspector;
+pub mod live_view;
 pub mod palette;
 pub mod path_prompt;
 pub mod playback;
@@ -402,6 +404,17 @@ impl GraspApp {
         browser.max_size((width * 0.5).max(120.0)).show(ui, |ui| {
             browser::browser_ui(ui, loaded, view.selected(), &mut self.browser, commands);
         });
+        // While the Record window records, the main panels show the stream.
+        if let Some(rec) = self.windows.record.live() {
+            let panels = live_view::LivePanels {
+                channels: &mut self.channels,
+                hand: &mut self.hand,
+                scene: &self.scene,
+                timeline_height: &mut self.timeline_height,
+            };
+            live_view::live_panels_ui(ui, loaded, rec, panels);
+            return;
+        }
         let Some(demo) = view.demo(loaded) else {
             egui::CentralPanel::default().show(ui, |ui| {
                 ui.label("This session has no demonstrations.");

@@ -12,7 +12,6 @@ use crate::app::live_record::{drawn_labels, LiveRecording, RecordRequest, Stream
 use crate::app::{Command, EditCommand};
 
 /// The Record window.
-#[derive(Default)]
 pub struct RecordWindow {
     /// Whether it is shown.
     pub open: bool,
@@ -22,7 +21,32 @@ pub struct RecordWindow {
     recording: Option<LiveRecording>,
     search: Option<StreamSearch>,
     status: String,
+    /// Whether segments are decided with a margin (sooner, not exact).
+    sooner: bool,
+    margin: f64,
 }
+
+impl Default for RecordWindow {
+    fn default() -> Self {
+        Self {
+            open: false,
+            stream: String::new(),
+            user: String::new(),
+            labels: String::new(),
+            recording: None,
+            search: None,
+            status: String::new(),
+            sooner: false,
+            margin: DEFAULT_MARGIN,
+        }
+    }
+}
+
+/// The margin "Decide sooner" starts with: on the thesis network it halved
+/// the median latency and left the hypothesis identical to the exact
+/// decoder's over 10 minutes (`grasplab bench live --offline --margin 1000`).
+/// It is a log score: a model set with other features may need another.
+pub const DEFAULT_MARGIN: f64 = 1000.0;
 
 /// Seconds "Find streams" listens for streams.
 const SEARCH_S: f64 = 2.0;
@@ -40,6 +64,9 @@ const DRAWN_GRASPS: usize = 3;
 impl RecordWindow {
     fn ui(&mut self, ui: &mut egui::Ui, app: &WindowContext<'_>) {
         let session = app.state.session().map(|l| &l.session);
+        // An empty user field records as the user of the demonstration
+        // shown, the likeliest to record next (the hint says so).
+        let shown_user = app.state.session().and_then(|l| app.state.view.demo(l)).map(|d| d.user.clone());
         let recording = self.recording.as_ref().is_some_and(|r| !r.finished);
         let searching = self.search.as_mut().is_some_and(|s| !s.poll());
         ui.add_enabled_ui(!recording, |ui| {
@@ -54,7 +81,9 @@ impl RecordWindow {
                 }
                 ui.end_row();
                 let l = ui.label("User");
-                ui.add_sized([FIELD_WIDTH, FIELD_HEIGHT], egui::TextEdit::singleline(&mut self.user)).labelled_by(l.id);
+                let hint = shown_user.as_deref().unwrap_or("who performs");
+                let user = egui::TextEdit::singleline(&mut self.user).hint_text(hint);
+                ui.add_sized([FIELD_WIDTH, FIELD_HEIGHT], user).labelled_by(l.id);
                 ui.end_row();
                 let l = ui.label("Grasps");
                 let labels = egui::TextEdit::singleline(&mut self.labels).hint_text("PoS, Lat, Tip");
@@ -75,6 +104,15 @@ impl RecordWindow {
                         }
                     }
                 }
+                ui.end_row();
+                ui.label("Decisions");
+                ui.horizontal(|ui| {
+                    let hint = "decide a segment once the paths within this log score of the best agree, not when \
+                                every path does: sooner, but the hypothesis may then differ from Recognize's";
+                    let check = ui.checkbox(&mut self.sooner, "Decide sooner, margin").on_hover_text(hint);
+                    let margin = egui::DragValue::new(&mut self.margin).range(1.0..=1e6).speed(10.0);
+                    ui.add_enabled(self.sooner, margin).labelled_by(check.id);
+                });
                 ui.end_row();
             });
         });
@@ -116,15 +154,22 @@ impl RecordWindow {
             } else if ui.button("Start recording").clicked() {
                 match session {
                     None => self.status = "Open a session to record into first.".into(),
-                    Some(_) if self.user.trim().is_empty() => self.status = "Name the user first.".into(),
+                    Some(_) if self.user.trim().is_empty() && shown_user.is_none() => {
+                        self.status = "Name the user first.".into()
+                    }
                     Some(s) => {
+                        let user = match self.user.trim() {
+                            "" => shown_user.clone().unwrap_or_default(),
+                            typed => typed.to_string(),
+                        };
                         let labels =
                             self.labels.split([',', ' ']).filter(|l| !l.is_empty()).map(str::to_string).collect();
                         let req = RecordRequest {
                             stream: self.stream.clone(),
-                            user: self.user.trim().to_string(),
+                            user,
                             labels,
                             wait_s: 5.0,
+                            margin: self.sooner.then_some(self.margin),
                         };
                         self.start(s, req);
                     }
@@ -170,6 +215,11 @@ impl RecordWindow {
         self.recording.as_ref()
     }
 
+    /// The recording while it is under way (the main panels draw it).
+    pub fn live(&self) -> Option<&LiveRecording> {
+        self.recording.as_ref().filter(|r| r.is_live())
+    }
+
     /// Asks the recording under way to stop.
     pub fn stop(&self) {
         if let Some(r) = &self.recording {
@@ -181,7 +231,11 @@ impl RecordWindow {
     /// finished recording joins the session through the command path.
     fn poll(&mut self, commands: &mut Vec<Command>) {
         let Some(r) = &mut self.recording else { return };
-        if let Some(done) = r.poll() {
+        let done = r.poll();
+        if r.is_live() && r.frames > 0 {
+            self.status = "Recording: the main panels show the stream live.".into();
+        }
+        if let Some(done) = done {
             match done {
                 Ok(import) => {
                     self.status = format!("Recorded: {}", import.notes.join("; "));
