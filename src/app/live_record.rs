@@ -78,9 +78,12 @@ pub struct LiveRecording {
     pub request: RecordRequest,
 }
 
-/// The id of the live recording while it is made (the saved one gets
-/// `USER_live_N`).
-pub const LIVE_ID: &str = "(recording)";
+/// The id of a live recording while it is made, unique per recording in
+/// this process (the views cache by id; the saved one gets `USER_live_N`).
+fn live_id() -> String {
+    static RECORDINGS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    format!("(recording {})", RECORDINGS.fetch_add(1, Ordering::Relaxed) + 1)
+}
 
 impl LiveRecording {
     /// Starts recording `req` into a copy of `session` in a background thread.
@@ -91,7 +94,7 @@ impl LiveRecording {
         let flag = stop.clone();
         let profile = &session.profile;
         let live = Demonstration {
-            id: LIVE_ID.to_string(),
+            id: live_id(),
             user: req.user.clone(),
             timestamps: Vec::new(),
             raw: RawFrames { channels: profile.channel_count(), data: Vec::new() },

@@ -143,9 +143,14 @@ impl LoadedSession {
     /// demonstration, one per frame (NaN where a reading is missing or not
     /// finite), for the channel plots.
     pub fn channel_values(&self, demo: &Demonstration, channel: usize) -> Vec<f32> {
+        self.channel_values_from(demo, channel, 0)
+    }
+
+    /// [`Self::channel_values`] of frames `from..` (a live recording's new frames).
+    pub fn channel_values_from(&self, demo: &Demonstration, channel: usize, from: usize) -> Vec<f32> {
         let profile = &self.session.profile;
         let cal = self.calibration(&demo.user);
-        (0..demo.raw.len())
+        (from..demo.raw.len())
             .map(|f| {
                 demo.raw
                     .get(f, channel)

@@ -75,6 +75,39 @@ impl Envelope {
         Self { levels }
     }
 
+    /// Appends samples: only the blocks at the end change, so a live
+    /// recording's envelope grows in O(new samples + log n) per chunk
+    /// instead of being rebuilt. The result equals [`Self::new`] of the
+    /// whole series.
+    pub fn extend(&mut self, values: &[f32]) {
+        if values.is_empty() {
+            return;
+        }
+        if self.levels.is_empty() {
+            *self = Self::new(values);
+            return;
+        }
+        let mut from = self.levels[0].len();
+        self.levels[0]
+            .extend(values.iter().map(|&v| if v.is_finite() { [v, v] } else { [f32::INFINITY, f32::NEG_INFINITY] }));
+        let mut k = 1;
+        while self.levels[k - 1].len() > 1 {
+            if k == self.levels.len() {
+                self.levels.push(Vec::new());
+            }
+            let (below, above) = self.levels.split_at_mut(k);
+            let (below, level) = (&below[k - 1], &mut above[0]);
+            // Blocks from the one holding the first new sample below are redone.
+            let start = from / 2;
+            level.truncate(start);
+            level.extend(below[2 * start..].chunks(2).map(|c| {
+                c.iter().fold([f32::INFINITY, f32::NEG_INFINITY], |m, x| [m[0].min(x[0]), m[1].max(x[1])])
+            }));
+            from = start;
+            k += 1;
+        }
+    }
+
     /// The number of samples.
     pub fn len(&self) -> usize {
         self.levels.first().map_or(0, Vec::len)
@@ -306,12 +339,20 @@ impl ChannelPanel {
         }
     }
 
-    /// The cache index of `channel`'s envelope in `demo`, built on first use.
+    /// The cache index of `channel`'s envelope in `demo`, built on first use
+    /// (and extended when the demonstration has grown: a live recording).
     fn envelope(&mut self, loaded: &LoadedSession, demo: &Demonstration, channel: usize) -> usize {
         let frames = demo.frame_count();
-        let same = |e: &Cached| e.channel == channel && e.frames == frames && e.demo == demo.id && e.dir == loaded.dir;
-        match self.cache.iter().position(same) {
-            Some(k) => k,
+        let same = |e: &Cached| e.channel == channel && e.demo == demo.id && e.dir == loaded.dir;
+        match self.cache.iter().position(|e| same(e) && e.frames <= frames) {
+            Some(k) if self.cache[k].frames == frames => k,
+            Some(k) => {
+                let e = &mut self.cache[k];
+                e.envelope.extend(&loaded.channel_values_from(demo, channel, e.frames));
+                e.frames = frames;
+                e.columns = None;
+                k
+            }
             None => {
                 let envelope = Envelope::new(&loaded.channel_values(demo, channel));
                 let dir = loaded.dir.clone();
@@ -344,11 +385,11 @@ impl ChannelPanel {
             .copied()
             .filter(|&c| c < profile.channels.len())
             .collect();
-        // Envelopes of channels no longer shown, of another demonstration or
-        // of fewer frames (a live recording grows) go.
+        // Envelopes of channels no longer shown or of another demonstration
+        // go (one of fewer frames is extended: a live recording grows).
         let frames = demo.frame_count();
         self.cache.retain(|e| {
-            e.demo == demo.id && e.frames == frames && e.dir == loaded.dir && chosen.contains(&e.channel)
+            e.demo == demo.id && e.frames <= frames && e.dir == loaded.dir && chosen.contains(&e.channel)
         });
         let is_pad = |c: &usize| profile.channels[*c].kind == ChannelKind::TactilePad;
         let angles: Vec<usize> = chosen.iter().copied().filter(|c| !is_pad(c)).collect();
@@ -581,6 +622,24 @@ mod tests {
         for a in (0..1037).step_by(37) {
             for b in (a..1100).step_by(53) {
                 assert_eq!(env.range(a, b), brute(&values, a, b), "{a}..{b}");
+            }
+        }
+    }
+
+    /// Grown chunk by chunk (chunks of 1, 2, 3, 64, 1000 samples, a NaN on
+    /// the way), the envelope equals the one built from the whole series.
+    #[test]
+    fn an_extended_envelope_equals_the_one_built_at_once() {
+        let mut values: Vec<f32> = (0..2500).map(|i| ((i * 7919) % 613) as f32 - 300.0).collect();
+        values[700] = f32::NAN;
+        for chunk in [1, 2, 3, 64, 1000] {
+            let mut env = Envelope::new(&[]);
+            let mut at = 0;
+            while at < values.len() {
+                let end = (at + chunk).min(values.len());
+                env.extend(&values[at..end]);
+                at = end;
+                assert_eq!(env, Envelope::new(&values[..at]), "chunks of {chunk}, {at} samples");
             }
         }
     }
