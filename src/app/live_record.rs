@@ -303,7 +303,8 @@ fn run(
         anyhow::bail!("no sample arrived: nothing recorded");
     }
     let id = live::new_id(session, &req.user);
-    let demo = live::to_demonstration(session, &cap, &id, &req.user, &req.labels, models.as_ref().map(|m| m.tm.name.as_str()));
+    let demo =
+        live::to_demonstration(session, &cap, &id, &req.user, &req.labels, models.as_ref().map(|m| m.tm.name.as_str()));
     let new_users = live::new_users(session, &req.user);
     let gaps = GapReport::of(&demo.timestamps, &GapParams::default());
     let notes = vec![format!("{id}: {} frames, {:.2} s, {}", demo.frame_count(), demo.duration(), gaps.summary())];

@@ -451,7 +451,8 @@ fn start_background_recording(headless: &mut Headless) -> Result<LiveReplay> {
     let thread =
         std::thread::spawn(move || live::replay(&lsl, &outlet, &demo, 1.0, true, &flag).map_err(|e| e.to_string()));
     let user = session.users.first().map_or_else(|| "bench".to_string(), |u| u.id.clone());
-    let req = crate::app::live_record::RecordRequest { stream: name, user, labels: Vec::new(), wait_s: 10.0, margin: None };
+    let req =
+        crate::app::live_record::RecordRequest { stream: name, user, labels: Vec::new(), wait_s: 10.0, margin: None };
     let window = headless.app_mut().record_window_mut();
     window.open = true;
     window.start(&session, req);

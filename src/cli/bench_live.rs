@@ -291,7 +291,13 @@ fn offline(
         for s in r.push(t, f)? {
             let lat = (k - s.end.min(k)) as f64 * period;
             if show {
-                println!("  {:8.2} {:8.2} s  {:<8} decided {:.0} ms after its end", s.start as f64 * period, (s.end + 1) as f64 * period, s.label, lat * 1000.0);
+                println!(
+                    "  {:8.2} {:8.2} s  {:<8} decided {:.0} ms after its end",
+                    s.start as f64 * period,
+                    (s.end + 1) as f64 * period,
+                    s.label,
+                    lat * 1000.0
+                );
             }
             cap.latencies.push(lat);
             cap.segments.push(s);

@@ -658,7 +658,13 @@ fn recognize(a: &RecognizeArgs) -> Result<()> {
             bail!("--beam {b}: must be a positive number");
         }
     }
-    let cfg = DecodeConfig { insertion_penalty: a.penalty, grammar_scale: a.scale, beam: a.beam, max_latency: None, decision_margin: None };
+    let cfg = DecodeConfig {
+        insertion_penalty: a.penalty,
+        grammar_scale: a.scale,
+        beam: a.beam,
+        max_latency: None,
+        decision_margin: None,
+    };
     check_streams(&a.files, mmf.set.dim(), mmf.options.parm_kind, &mmf_name)?;
     let mut out = Mlf::default();
     for f in &a.files {

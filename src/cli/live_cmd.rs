@@ -371,7 +371,8 @@ pub fn record(a: &RecordArgs) -> Result<()> {
     if cap.timestamps.is_empty() {
         bail!("no sample arrived: nothing to save");
     }
-    let demo = live::to_demonstration(&session, &cap, &id, &a.user, &grasps, models.as_ref().map(|m| m.tm.name.as_str()));
+    let demo =
+        live::to_demonstration(&session, &cap, &id, &a.user, &grasps, models.as_ref().map(|m| m.tm.name.as_str()));
     let report = GapReport::of(&demo.timestamps, &GapParams::default());
     println!(
         "recorded {id}: {} frames, {:.2} s, {}, {} clock jump{}",

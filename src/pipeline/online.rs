@@ -122,6 +122,10 @@ impl OnlineModels {
     /// down that disagree are dropped.
     pub fn with_margin(mut self, margin: f64) -> Self {
         self.spec.decode.decision_margin = Some(margin);
+        self.notes.push(format!(
+            "segments decided once the paths within {margin} of the best agree: the online hypothesis may differ \
+             from recognize's"
+        ));
         self
     }
 

@@ -88,8 +88,13 @@ impl Envelope {
             return;
         }
         let mut from = self.levels[0].len();
-        self.levels[0]
-            .extend(values.iter().map(|&v| if v.is_finite() { [v, v] } else { [f32::INFINITY, f32::NEG_INFINITY] }));
+        self.levels[0].extend(values.iter().map(|&v| {
+            if v.is_finite() {
+                [v, v]
+            } else {
+                [f32::INFINITY, f32::NEG_INFINITY]
+            }
+        }));
         let mut k = 1;
         while self.levels[k - 1].len() > 1 {
             if k == self.levels.len() {
@@ -100,9 +105,11 @@ impl Envelope {
             // Blocks from the one holding the first new sample below are redone.
             let start = from / 2;
             level.truncate(start);
-            level.extend(below[2 * start..].chunks(2).map(|c| {
-                c.iter().fold([f32::INFINITY, f32::NEG_INFINITY], |m, x| [m[0].min(x[0]), m[1].max(x[1])])
-            }));
+            level.extend(
+                below[2 * start..].chunks(2).map(|c| {
+                    c.iter().fold([f32::INFINITY, f32::NEG_INFINITY], |m, x| [m[0].min(x[0]), m[1].max(x[1])])
+                }),
+            );
             from = start;
             k += 1;
         }
@@ -388,9 +395,8 @@ impl ChannelPanel {
         // Envelopes of channels no longer shown or of another demonstration
         // go (one of fewer frames is extended: a live recording grows).
         let frames = demo.frame_count();
-        self.cache.retain(|e| {
-            e.demo == demo.id && e.frames <= frames && e.dir == loaded.dir && chosen.contains(&e.channel)
-        });
+        self.cache
+            .retain(|e| e.demo == demo.id && e.frames <= frames && e.dir == loaded.dir && chosen.contains(&e.channel));
         let is_pad = |c: &usize| profile.channels[*c].kind == ChannelKind::TactilePad;
         let angles: Vec<usize> = chosen.iter().copied().filter(|c| !is_pad(c)).collect();
         let pads: Vec<usize> = chosen.iter().copied().filter(is_pad).collect();
