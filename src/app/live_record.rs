@@ -78,6 +78,9 @@ pub struct LiveRecording {
     pub request: RecordRequest,
 }
 
+/// Seconds of recording the live buffers hold before they grow.
+const RESERVED_S: f64 = 600.0;
+
 /// The id of a live recording while it is made, unique per recording in
 /// this process (the views cache by id; the saved one gets `USER_live_N`).
 fn live_id() -> String {
@@ -93,11 +96,16 @@ impl LiveRecording {
         let session = session.clone();
         let flag = stop.clone();
         let profile = &session.profile;
+        // Room for ten minutes at the profile's rate, reserved (not touched)
+        // up front: a chunk that made the samples' buffer of megabytes grow
+        // by copying took the UI thread 5-15 ms (timed in `poll`).
+        let room = (RESERVED_S * profile.frame_rate_hz).max(0.0) as usize;
+        let channels = profile.channel_count();
         let live = Demonstration {
             id: live_id(),
             user: req.user.clone(),
-            timestamps: Vec::new(),
-            raw: RawFrames { channels: profile.channel_count(), data: Vec::new() },
+            timestamps: Vec::with_capacity(room),
+            raw: RawFrames { channels, data: Vec::with_capacity(room * channels) },
             profile: profile.name.clone(),
             transcription: req.labels.clone(),
             reference: None,
