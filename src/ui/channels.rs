@@ -265,6 +265,10 @@ pub fn channel_label(profile: &DeviceProfile, channel: usize) -> String {
 struct Cached {
     dir: std::path::PathBuf,
     demo: String,
+    /// Where the demonstration's samples were when the envelope was built: a
+    /// demonstration replaced under the same id (another process's change)
+    /// has its samples elsewhere and is rebuilt, not extended.
+    source: usize,
     frames: usize,
     channel: usize,
     envelope: Envelope,
@@ -350,7 +354,8 @@ impl ChannelPanel {
     /// (and extended when the demonstration has grown: a live recording).
     fn envelope(&mut self, loaded: &LoadedSession, demo: &Demonstration, channel: usize) -> usize {
         let frames = demo.frame_count();
-        let same = |e: &Cached| e.channel == channel && e.demo == demo.id && e.dir == loaded.dir;
+        let source = demo.raw.data.as_ptr() as usize;
+        let same = |e: &Cached| e.channel == channel && e.source == source && e.demo == demo.id && e.dir == loaded.dir;
         match self.cache.iter().position(|e| same(e) && e.frames <= frames) {
             Some(k) if self.cache[k].frames == frames => k,
             Some(k) => {
@@ -363,7 +368,8 @@ impl ChannelPanel {
             None => {
                 let envelope = Envelope::new(&loaded.channel_values(demo, channel));
                 let dir = loaded.dir.clone();
-                self.cache.push(Cached { dir, demo: demo.id.clone(), frames, channel, envelope, columns: None });
+                let demo_id = demo.id.clone();
+                self.cache.push(Cached { dir, demo: demo_id, source, frames, channel, envelope, columns: None });
                 self.cache.len() - 1
             }
         }
@@ -393,10 +399,16 @@ impl ChannelPanel {
             .filter(|&c| c < profile.channels.len())
             .collect();
         // Envelopes of channels no longer shown or of another demonstration
-        // go (one of fewer frames is extended: a live recording grows).
-        let frames = demo.frame_count();
-        self.cache
-            .retain(|e| e.demo == demo.id && e.frames <= frames && e.dir == loaded.dir && chosen.contains(&e.channel));
+        // (or one replaced under the same id) go; one of fewer frames is
+        // extended: a live recording grows.
+        let (frames, source) = (demo.frame_count(), demo.raw.data.as_ptr() as usize);
+        self.cache.retain(|e| {
+            e.demo == demo.id
+                && e.source == source
+                && e.frames <= frames
+                && e.dir == loaded.dir
+                && chosen.contains(&e.channel)
+        });
         let is_pad = |c: &usize| profile.channels[*c].kind == ChannelKind::TactilePad;
         let angles: Vec<usize> = chosen.iter().copied().filter(|c| !is_pad(c)).collect();
         let pads: Vec<usize> = chosen.iter().copied().filter(is_pad).collect();
