@@ -40,11 +40,10 @@ enum Msg {
     Done(Result<DemoImport, String>),
 }
 
-/// A segment decided online, with its times and latency.
+/// The times and latency of a segment decided online (the segment itself
+/// is in [`LiveRecording::tier`], at the same index).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LiveSegment {
-    /// The segment.
-    pub segment: Segment,
     /// Start in recording seconds.
     pub start_s: f64,
     /// End in recording seconds.
@@ -59,7 +58,7 @@ pub struct LiveRecording {
     rx: mpsc::Receiver<Msg>,
     /// What the recorder said (stream found, gaps, clock jumps, the end).
     pub messages: Vec<String>,
-    /// The hypothesis tier so far.
+    /// Per segment of [`Self::tier`]: its times and latency.
     pub segments: Vec<LiveSegment>,
     /// Frames so far.
     pub frames: usize,
@@ -150,8 +149,8 @@ impl LiveRecording {
             match m {
                 Msg::Started(s) => self.messages.push(s),
                 Msg::Event(LiveEvent::Segment { segment, start_s, end_s, latency_s }) => {
-                    self.tier.push(segment.clone());
-                    self.segments.push(LiveSegment { segment, start_s, end_s, latency_s })
+                    self.tier.push(segment);
+                    self.segments.push(LiveSegment { start_s, end_s, latency_s })
                 }
                 Msg::Event(LiveEvent::Samples { timestamps, data }) => {
                     self.axis.extend(&timestamps);

@@ -18,7 +18,7 @@ use std::time::Instant;
 
 use thiserror::Error;
 
-use crate::data::{Hypothesis, ModelSetRecord, RecognitionResult, Session};
+use crate::data::{Demonstration, Hypothesis, ModelSetRecord, RecognitionResult, Session};
 use crate::experiment::report;
 use crate::model::score::{Counts, Evaluation};
 use crate::model::train::{Control, Progress};
@@ -515,10 +515,7 @@ fn run_steps(session: &Session, r: &RunRequest, tx: &Sender<Event>, cancel: &Ato
         }
         let train_seconds = start.elapsed().as_secs_f64();
         let _ = tx.send(Event::Stage(k, Stage::Recognising));
-        let hypotheses: Vec<Vec<Segment>> =
-            pipeline::recognize(session, &tm, &test)?.into_iter().map(|d| d.segments).collect();
-        let evaluation = pipeline::score(session, &test, &hypotheses);
-        let per_user = report::per_user_counts(&evaluation, &test);
+        let Scored { hypotheses, evaluation, per_user } = scored(session, &tm, &test)?;
         let states = spec.topologies.grasp.emitting_states();
         let result = RunResult {
             models: tm,
@@ -535,6 +532,23 @@ fn run_steps(session: &Session, r: &RunRequest, tx: &Sender<Event>, cancel: &Ato
         let _ = tx.send(Event::StepDone(Box::new(result)));
     }
     Ok(false)
+}
+
+/// A model set's hypotheses of the test demonstrations and their scores.
+struct Scored {
+    hypotheses: Vec<Vec<Segment>>,
+    evaluation: Evaluation,
+    per_user: BTreeMap<String, Counts>,
+}
+
+/// Recognises `test` with `tm` and scores it, overall and per user (what
+/// every step of a training or adaptation run reports).
+fn scored(session: &Session, tm: &TrainedModels, test: &[&Demonstration]) -> anyhow::Result<Scored> {
+    let hypotheses: Vec<Vec<Segment>> =
+        pipeline::recognize(session, tm, test)?.into_iter().map(|d| d.segments).collect();
+    let evaluation = pipeline::score(session, test, &hypotheses);
+    let per_user = report::per_user_counts(&evaluation, test);
+    Ok(Scored { hypotheses, evaluation, per_user })
 }
 
 fn validate_adaptation(session: &Session, r: &AdaptRequest) -> Result<(), RunError> {
@@ -583,10 +597,7 @@ fn run_adaptation(
             return Ok(true);
         }
         let _ = tx.send(Event::Stage(step, Stage::Recognising));
-        let hypotheses: Vec<Vec<Segment>> =
-            pipeline::recognize(session, &adapted.models, &test)?.into_iter().map(|d| d.segments).collect();
-        let evaluation = pipeline::score(session, &test, &hypotheses);
-        let per_user = report::per_user_counts(&evaluation, &test);
+        let Scored { hypotheses, evaluation, per_user } = scored(session, &adapted.models, &test)?;
         let states = adapted.models.spec.topologies.grasp.emitting_states();
         let result = RunResult {
             models: adapted.models,

@@ -185,12 +185,12 @@ impl RecordWindow {
                 ui.label(m);
             }
             egui::ScrollArea::vertical().max_height(200.0).stick_to_bottom(true).show(ui, |ui| {
-                for s in &r.segments {
+                for (seg, s) in r.tier.iter().zip(&r.segments) {
                     ui.label(format!(
                         "{:7.2}-{:7.2} s  {}  ({:.0} ms)",
                         s.start_s,
                         s.end_s,
-                        s.segment.label,
+                        seg.label,
                         s.latency_s * 1000.0
                     ));
                 }
