@@ -93,7 +93,7 @@ fn a_task_without_release_trains_and_recognises_without_rls() {
 #[test]
 fn features_and_initialisation_follow_the_glove_and_the_labels() {
     let mut s = session();
-    assert_eq!(features_for(&s, &s.mask).0, FeatureSet::AngTac);
+    assert_eq!(features_for(&s, &s.mask).0, FeatureSet::AngAngDiffTac);
     let no_pads = Session::new(
         "bare",
         DeviceProfile::load(

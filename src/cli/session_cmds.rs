@@ -175,8 +175,8 @@ pub struct TrainArgs {
 /// The training options `train` and `crossval` share.
 #[derive(Debug, Clone, clap::Args)]
 pub struct TrainOptions {
-    /// Feature preset; `auto` follows the glove: Ang+Tac when the profile has
-    /// unmasked tactile or pressure channels, else Ang+AngDiff.
+    /// Feature preset; `auto` follows the glove: Ang+AngDiff+Tac when the
+    /// profile has unmasked tactile or pressure channels, else Ang+AngDiff.
     #[arg(long, value_enum, default_value = "auto")]
     pub features: FeatureChoice,
     /// Emitting states of grasp, release and garbage models. Default: 5 or 9,

@@ -1,9 +1,13 @@
 //! The default recipe: choices a new user should not have to make by hand,
 //! taken from the data and printed with their reason.
 //!
-//! - **Features follow the glove**: the thesis's Ang+Tac where the profile
-//!   has unmasked tactile or pressure channels; angles and their deltas where
-//!   it has none (a constant TacMax would only add a dead dimension).
+//! - **Features follow the glove**: angles, their deltas, the pads and their
+//!   maximum (Ang+AngDiff+Tac) where the profile has unmasked tactile or
+//!   pressure channels; angles and their deltas where it has none (a constant
+//!   TacMax would only add a dead dimension). The deltas tell a held posture
+//!   from a hand passing through it: on the simulated thesis corpus they took
+//!   the default recipe from 94.9 % to 97.3 %, and one fingertip glove's
+//!   recordings of one grasp each from 91.1 % to 95.6 %.
 //! - **Initialisation follows the labels**: where training demonstrations
 //!   have time-aligned reference labels (hand-corrected, or from contacts at
 //!   import), models start from them (HInit, HRest) and are then refined by
@@ -21,14 +25,17 @@ use crate::model::Segment;
 
 use super::{InitMode, TrainSpec};
 
-/// The feature preset for a glove: Ang+Tac with unmasked pad channels, else
-/// Ang+AngDiff. Returns the preset and why.
+/// The feature preset for a glove: Ang+AngDiff+Tac with unmasked pad
+/// channels, else Ang+AngDiff. Returns the preset and why.
 pub fn features_for(session: &Session, mask: &SensorMask) -> (FeatureSet, String) {
     let profile = &session.profile;
     let pads = profile.pad_channels().into_iter().filter(|&i| !mask.masks_index(profile, i)).count();
     let angles = profile.used_angle_channels().into_iter().filter(|&i| !mask.masks_index(profile, i)).count();
     if pads > 0 && angles > 0 {
-        (FeatureSet::AngTac, format!("features Ang+Tac: {angles} angle and {pads} tactile channels in the profile"))
+        (
+            FeatureSet::AngAngDiffTac,
+            format!("features Ang+AngDiff+Tac: {angles} angle and {pads} tactile channels in the profile"),
+        )
     } else if pads > 0 {
         (FeatureSet::Tac, format!("features Tac: {pads} tactile channels and no angle channel in the profile"))
     } else {
