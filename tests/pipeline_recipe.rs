@@ -143,3 +143,29 @@ fn boundary_errors_are_recorded_time_across_a_gap() {
     let ev = evaluate(&u, &ScoreConfig::grasps_only(&inv), &inv);
     assert!((ev.grasp_boundaries.start_median_ms - 10.0).abs() < 1e-6);
 }
+
+#[test]
+fn recordings_with_gaps_are_recognised_in_their_observed_frames() {
+    use grasplab::sim::{GloveArtefacts, StreamGaps};
+    let cfg = CorpusConfig {
+        demos_per_user: 4,
+        train_per_user: 2,
+        degradation: false,
+        artefacts: GloveArtefacts { gaps: Some(StreamGaps::flaky_driver()), ..GloveArtefacts::none() },
+        ..CorpusConfig::small(23)
+    };
+    let s = simulate_session(&cfg, "gaps").expect("simulates");
+    let train: Vec<_> = s.split.train.iter().filter_map(|id| s.demonstration(id)).collect();
+    let test: Vec<_> = s.split.test.iter().filter_map(|id| s.demonstration(id)).collect();
+    let missing: usize = test
+        .iter()
+        .map(|d| grasplab::data::timing::missing_frames(&d.timestamps, pipeline::MAX_MISSING_S).iter().sum::<usize>())
+        .sum();
+    assert!(missing > 100, "the driver's pauses miss time: {missing} frames");
+    let (tm, _) = pipeline::train(&s, &train, &small_spec(), "t", &Control::default()).expect("trains");
+    for (d, h) in test.iter().zip(pipeline::recognize(&s, &tm, &test).expect("recognises")) {
+        // The segments tile the recorded frames, not the frames with the pauses filled in.
+        grasplab::data::demonstration::check_segments(&h.segments, d.frame_count())
+            .unwrap_or_else(|e| panic!("{}: {e}", d.id));
+    }
+}

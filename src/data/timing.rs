@@ -52,6 +52,30 @@ pub fn contiguous_runs(ts: &[f64]) -> Vec<std::ops::Range<usize>> {
     runs
 }
 
+/// The frames of missing time before each frame: for a gap (a step over
+/// [`GAP_FACTOR`] median periods, as [`contiguous_runs`] splits), the step in
+/// median periods less one, rounded, and at most `max_s` seconds of them (a
+/// clock jump is not hours of silence). Empty when no frame has any, so that
+/// recordings without gaps cost nothing.
+pub fn missing_frames(ts: &[f64], max_s: f64) -> Vec<usize> {
+    let Some(p) = median_period(ts) else { return Vec::new() };
+    let cap = (max_s / p).round().max(0.0) as usize;
+    let mut out = vec![0; ts.len()];
+    let mut any = false;
+    for k in 1..ts.len() {
+        let step = ts[k] - ts[k - 1];
+        if step > GAP_FACTOR * p {
+            out[k] = ((step / p).round() as usize).saturating_sub(1).min(cap);
+            any |= out[k] > 0;
+        }
+    }
+    if any {
+        out
+    } else {
+        Vec::new()
+    }
+}
+
 /// Recorded time of frame `frame` in seconds from the first frame, as shown
 /// to people and used in scores (never frame index x nominal period, which is
 /// wrong on data with gaps). Past the last frame: the last time plus median
@@ -215,6 +239,19 @@ mod tests {
         let ts = [0.0, 0.01, 0.03, 0.04, 0.5, 0.51, 0.52];
         assert_eq!(contiguous_runs(&ts), vec![0..4, 4..7]);
         assert_eq!(contiguous_runs(&[0.0]), vec![0..1]);
+    }
+
+    #[test]
+    fn missing_frames_count_a_gap_in_median_periods_up_to_a_cap() {
+        // 10 ms frames, a step of 0.5 s before frame 4 and one of 20 ms
+        // (a skipped frame: not a gap) before frame 6.
+        let ts = [0.0, 0.01, 0.02, 0.03, 0.53, 0.54, 0.56, 0.57];
+        let m = missing_frames(&ts, 5.0);
+        assert_eq!(m, vec![0, 0, 0, 0, 49, 0, 0, 0]);
+        assert_eq!(missing_frames(&ts, 0.2)[4], 20);
+        // No gap: nothing to allocate.
+        assert!(missing_frames(&[0.0, 0.01, 0.02, 0.04], 5.0).is_empty());
+        assert!(missing_frames(&[], 5.0).is_empty());
         assert!(contiguous_runs(&[]).is_empty());
     }
 

@@ -406,6 +406,19 @@ impl<'a> Decoder<'a> {
             return Err(DecodeError::NonFinite { frame: self.frames, dim: d });
         }
         self.table.compute(x, &mut self.comp, &mut self.b);
+        self.step()
+    }
+
+    /// Consumes one frame of missing time (a driver's pause): no observation,
+    /// so every state's output log-probability is 0 and only the transitions
+    /// (the models' durations) and the grammar decide where the path goes.
+    pub fn push_missing(&mut self) -> Result<(), DecodeError> {
+        self.b.fill(0.0);
+        self.step()
+    }
+
+    /// Token passing for one frame whose output probabilities are in `b`.
+    fn step(&mut self) -> Result<(), DecodeError> {
         let t = self.frames as u32;
         let best = self.pass_all();
         std::mem::swap(&mut self.score, &mut self.next_score);
@@ -909,6 +922,65 @@ pub fn decode(set: &ModelSet, net: &Network, obs: &ObsMatrix, cfg: &DecodeConfig
     Ok(Decoded { segments, score })
 }
 
+/// Decodes an observation matrix recorded with gaps: `missing[t]` frames of
+/// missing time come before observed frame `t` (a shorter `missing` means
+/// none for the frames past its end). The gaps are decoded as time without
+/// observations ([`Decoder::push_missing`]), so a grasp that falls mostly
+/// into a pause still has the time its model needs, and the segments are
+/// returned in observed frames: each covers the observed frames of its span,
+/// a segment that covered missing time only is dropped, and neighbours of one
+/// label that meet so are merged. Without missing time it is [`decode`].
+pub fn decode_with_missing(
+    set: &ModelSet,
+    net: &Network,
+    obs: &ObsMatrix,
+    missing: &[usize],
+    cfg: &DecodeConfig,
+) -> Result<Decoded, DecodeError> {
+    if missing.iter().all(|&m| m == 0) {
+        return decode(set, net, obs, cfg);
+    }
+    if obs.is_empty() {
+        return Err(DecodeError::NoPath(0));
+    }
+    let mut d = Decoder::new(set, net, DecodeConfig { max_latency: None, decision_margin: None, ..cfg.clone() })?;
+    // The position of each observed frame in the decoded sequence.
+    let mut at = Vec::with_capacity(obs.len());
+    let mut pos = 0usize;
+    for (t, x) in obs.frames().enumerate() {
+        for _ in 0..missing.get(t).copied().unwrap_or(0) {
+            d.push_missing()?;
+            pos += 1;
+        }
+        d.push(x)?;
+        at.push(pos);
+        pos += 1;
+    }
+    let (segments, score) = d.finish()?;
+    Ok(Decoded { segments: to_observed(&segments, &at), score })
+}
+
+/// Segments over a sequence with missing frames mapped onto the observed
+/// frames, whose positions in that sequence `at` holds (rising).
+fn to_observed(segments: &[Segment], at: &[usize]) -> Vec<Segment> {
+    let mut out: Vec<Segment> = Vec::with_capacity(segments.len());
+    for s in segments {
+        let first = at.partition_point(|&p| p < s.start);
+        let past = at.partition_point(|&p| p <= s.end);
+        if first >= past {
+            continue;
+        }
+        match out.last_mut() {
+            Some(prev) if prev.label == s.label => {
+                prev.end = past - 1;
+                prev.score += s.score;
+            }
+            _ => out.push(Segment { label: s.label.clone(), start: first, end: past - 1, score: s.score }),
+        }
+    }
+    out
+}
+
 /// Forced alignment (HVite -a): the best segmentation of `obs` into exactly
 /// the models of `labels`, in order, each segment with its log-likelihood.
 pub fn force_align(set: &ModelSet, labels: &[String], obs: &ObsMatrix) -> Result<Decoded, DecodeError> {
@@ -1093,6 +1165,39 @@ mod tests {
         // Too short: A and B need two frames each, C one.
         let short = ObsMatrix::from_flat(1, vec![0.0; 4]).unwrap();
         assert!(matches!(force_align(&set, &labels, &short), Err(DecodeError::NoPath(_))));
+    }
+
+    #[test]
+    fn missing_time_gives_the_models_their_frames_and_segments_stay_on_observed_frames() {
+        let set = set3();
+        let labels: Vec<String> = ["A", "B", "C"].iter().map(|s| s.to_string()).collect();
+        let net = Network::linear(&labels, &set).unwrap();
+        let cfg = DecodeConfig::default();
+        let span = |d: &Decoded| d.segments.iter().map(|s| (s.label.clone(), s.start, s.end)).collect::<Vec<_>>();
+        let obs = ObsMatrix::from_flat(1, vec![0.0, 5.0, -5.0]).unwrap();
+        // Three observed frames are too few for A and B (two states each) and C.
+        assert!(matches!(decode(&set, &net, &obs, &cfg), Err(DecodeError::NoPath(_))));
+        assert!(matches!(decode_with_missing(&set, &net, &obs, &[], &cfg), Err(DecodeError::NoPath(_))));
+        // A frame of missing time before frames 1 and 2: A and B each take one
+        // observed frame and one missing.
+        let d = decode_with_missing(&set, &net, &obs, &[0, 1, 1], &cfg).unwrap();
+        let s = |l: &str, a, b| (l.to_string(), a, b);
+        assert_eq!(span(&d), [s("A", 0, 0), s("B", 1, 1), s("C", 2, 2)]);
+        // The missing frames add only their transitions to the score: the
+        // observed frames' log-likelihoods under the states they fall in.
+        let g = |x: f64, m: f64| Gaussian::new(vec![m], vec![1.5]).log_pdf(&[x]);
+        let observed = g(0.0, 0.0) + g(5.0, 5.0) + g(-5.0, -5.0);
+        assert!(d.score.is_finite() && d.score < observed, "{} vs {observed}", d.score);
+        // B only in missing time: it is dropped, and A and C cover the frames.
+        let obs = ObsMatrix::from_flat(1, vec![0.0, 1.0, -5.0]).unwrap();
+        let d = decode_with_missing(&set, &net, &obs, &[0, 0, 2], &cfg).unwrap();
+        assert_eq!(span(&d), [s("A", 0, 1), s("C", 2, 2)]);
+        // Without missing time it is plain decoding.
+        let obs = ObsMatrix::from_flat(1, vec![0.0, 1.0, 1.1, 5.0, 6.0, -5.0, -3.0]).unwrap();
+        assert_eq!(
+            decode_with_missing(&set, &net, &obs, &[0; 7], &cfg).unwrap(),
+            decode(&set, &net, &obs, &cfg).unwrap()
+        );
     }
 
     #[test]

@@ -19,7 +19,7 @@
 use super::{features_of, network, TrainedModels};
 use crate::data::{Demonstration, FeatureBlock, Session};
 use crate::model::adapt::{adapt, AdaptConfig, AdaptError, AdaptExample, AdaptReport, MapConfig, Method, MllrConfig};
-use crate::model::decode::{decode, force_align};
+use crate::model::decode::force_align;
 use crate::model::score::Evaluation;
 use crate::model::train::{Example, TranscriptionPrep};
 use crate::model::{ModelSet, ObsMatrix, Segment};
@@ -534,7 +534,8 @@ fn progressive(
     let mut steps = Vec::with_capacity(demos.len());
     let mut last: Option<(Engine, Method)> = None;
     for (k, (d, o)) in demos.iter().zip(obs).enumerate() {
-        let hyp = decode(&current, &net, o, &base.spec.decode).with_context(|| format!("recognising {}", d.id))?;
+        let hyp = super::decode_demo(&current, &net, o, d, &base.spec.decode)
+            .with_context(|| format!("recognising {}", d.id))?;
         let margins = segment_margins(&current, o, &hyp.segments);
         let mut w = vec![0.0; o.len()];
         let (mut rejected, mut kept) = (0, 0);
@@ -746,7 +747,7 @@ mod tests {
         let (mut good, mut bad, mut good_grasp, mut bad_grasp) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for d in first_training_demos(&s, "User3", 28) {
             let o = features_of(&s, d, &tm.spec).expect("features");
-            let h = decode(&tm.models, &net, &o, &tm.spec.decode).expect("decode");
+            let h = crate::model::decode::decode(&tm.models, &net, &o, &tm.spec.decode).expect("decode");
             let truth = super::super::aligned_segments(d).expect("truth");
             for (seg, m) in h.segments.iter().zip(segment_margins(&tm.models, &o, &h.segments)) {
                 let mid = (seg.start + seg.end) / 2;

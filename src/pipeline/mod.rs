@@ -16,7 +16,7 @@ pub mod transform_choice;
 pub mod user_norm;
 
 use crate::data::{extract, Demonstration, FeatureConfig, FeatureSet, ModelSetRecord, SensorMask, Session};
-use crate::model::decode::{decode, force_align, DecodeConfig, Decoded};
+use crate::model::decode::{decode_with_missing, force_align, DecodeConfig, DecodeError, Decoded};
 use crate::model::grammar::THESIS_GRAMMAR;
 use crate::model::network::{LinkWeights, Network};
 use crate::model::score::{evaluate, untimed, Evaluation, ScoreConfig, Utterance};
@@ -207,8 +207,11 @@ pub fn tune_insertion_penalty(session: &Session, tm: &TrainedModels, train: &[&D
     let mut worse = 0;
     for &p in PENALTY_GRID.iter().rev() {
         let cfg = DecodeConfig { insertion_penalty: p, ..tm.spec.decode.clone() };
-        let hyps: Vec<Vec<Segment>> =
-            obs.par_iter().map(|o| decode(&tm.models, &net, o, &cfg).map(|d| d.segments)).collect::<Result<_, _>>()?;
+        let hyps: Vec<Vec<Segment>> = obs
+            .par_iter()
+            .zip(&subset)
+            .map(|(o, d)| decode_demo(&tm.models, &net, o, d, &cfg).map(|d| d.segments))
+            .collect::<Result<_, _>>()?;
         let acc = score(session, &subset, &hyps).counts.acc();
         if acc >= best.1 - 1e-9 {
             best = (p, acc.max(best.1));
@@ -723,14 +726,31 @@ pub fn recognize(session: &Session, tm: &TrainedModels, demos: &[&Demonstration]
         .par_iter()
         .map(|d| {
             let obs = features_of(session, d, &spec)?;
-            let mut out =
-                decode(&tm.models, &net, &obs, &tm.spec.decode).with_context(|| format!("recognising {}", d.id))?;
+            let mut out = decode_demo(&tm.models, &net, &obs, d, &tm.spec.decode)
+                .with_context(|| format!("recognising {}", d.id))?;
             if spec.snap_to_contacts {
                 snap::snap_grasp_starts(session, &spec, d, &mut out.segments);
             }
             Ok(out)
         })
         .collect()
+}
+
+/// The longest missing time decoded for one gap (seconds): a clock jump or a
+/// stream lost for minutes is not that much silence to fill.
+pub const MAX_MISSING_S: f64 = 5.0;
+
+/// Decodes one demonstration's features with its gaps as missing time
+/// ([`decode_with_missing`]): on recordings without gaps, plain decoding.
+pub fn decode_demo(
+    models: &ModelSet,
+    net: &Network,
+    obs: &ObsMatrix,
+    demo: &Demonstration,
+    cfg: &DecodeConfig,
+) -> Result<Decoded, DecodeError> {
+    let missing = crate::data::timing::missing_frames(&demo.timestamps, MAX_MISSING_S);
+    decode_with_missing(models, net, obs, &missing, cfg)
 }
 
 /// Forced alignment of each demonstration's transcription (prepared as for

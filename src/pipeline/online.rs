@@ -18,7 +18,11 @@
 //!   session, without the one being made;
 //! - grasp starts moved to the contact onset (`snap_to_contacts`): not done
 //!   online (the decoder's start is printed); `recognize` does it afterwards;
-//! - what is a gap: the stream's nominal period, not the recording's median.
+//! - what is a gap: the stream's nominal period, not the recording's median;
+//!   and `recognize` decodes a gap as missing time
+//!   ([`crate::model::decode::decode_with_missing`]) where the online decoder
+//!   goes straight on to the next frame, so on a stream with pauses the two
+//!   hypotheses can differ.
 //!
 //! Latency: a segment is final when every surviving path agrees on it, which
 //! is some frames after it ended (the decoder looks for agreement every 8
