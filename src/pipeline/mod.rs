@@ -461,6 +461,7 @@ fn train_shaped(
         anyhow!("training produced invalid models ({e}); nothing was saved, the previous models are unchanged")
     })?;
     report.notes.extend(input_notes);
+    report.notes.extend(rate_note(train));
     if let Some(norm) = spec.user_norm.as_ref().filter(|n| n.is_fitted()) {
         report.notes.push(norm.note());
     }
@@ -491,6 +492,43 @@ fn train_shaped(
         ));
     }
     Ok((tm, false, Some(stage)))
+}
+
+/// Recordings whose median sampling rates differ by more than this factor
+/// are reported: the models count frames.
+const RATE_SPREAD: f64 = 1.2;
+
+/// A note when the training recordings were sampled at different rates (by
+/// their median frame period): HMM durations and the deltas count frames, so
+/// a grasp held for a second is twice as many frames at 120 Hz as at 60 Hz.
+/// `None` when every rate is within [`RATE_SPREAD`] of the others.
+pub fn rate_note(demos: &[&Demonstration]) -> Option<String> {
+    let mut rates: Vec<f64> = demos
+        .iter()
+        .filter_map(|d| crate::data::timing::median_period(&d.timestamps))
+        .filter(|p| *p > 0.0)
+        .map(|p| 1.0 / p)
+        .collect();
+    rates.sort_by(f64::total_cmp);
+    let (lo, hi) = (*rates.first()?, *rates.last()?);
+    if hi <= RATE_SPREAD * lo {
+        return None;
+    }
+    // Rates rounded to whole hertz, with how many recordings have each.
+    let mut counts: Vec<(i64, usize)> = Vec::new();
+    for r in &rates {
+        let hz = r.round() as i64;
+        match counts.last_mut() {
+            Some((h, n)) if *h == hz => *n += 1,
+            _ => counts.push((hz, 1)),
+        }
+    }
+    let listed: Vec<String> = counts.iter().map(|(h, n)| format!("{h} Hz: {n}")).collect();
+    Some(format!(
+        "the training recordings were sampled at different rates ({}); the models count frames, so durations \
+         and deltas differ between them: import them again at one rate (`grasplab import csv --resample HZ`)",
+        listed.join(", ")
+    ))
 }
 
 /// A flat start (HCompV) and the spec's embedded passes, ergodic states set
@@ -812,6 +850,21 @@ pub fn score_against(
 mod tests {
     use super::*;
     use crate::sim::{simulate_session, CorpusConfig};
+
+    #[test]
+    fn recordings_at_different_rates_are_reported_and_one_rate_is_not() {
+        let s = simulate_session(&CorpusConfig { demos_per_user: 2, ..CorpusConfig::small(5) }, "rates")
+            .expect("simulates");
+        let mut demos: Vec<Demonstration> = s.demonstrations.clone();
+        assert_eq!(rate_note(&demos.iter().collect::<Vec<_>>()), None);
+        // One recording at 50 Hz among 100 Hz ones.
+        for t in &mut demos[0].timestamps {
+            *t *= 2.0;
+        }
+        let note = rate_note(&demos.iter().collect::<Vec<_>>()).expect("a note");
+        assert!(note.contains("50 Hz: 1") && note.contains(&format!("100 Hz: {}", demos.len() - 1)), "{note}");
+        assert!(note.contains("--resample"), "{note}");
+    }
 
     /// The shape search trains the single-Gaussian stage once per state
     /// count and starts each component count's mixture passes from it: the
