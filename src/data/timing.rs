@@ -239,6 +239,7 @@ mod tests {
         let ts = [0.0, 0.01, 0.03, 0.04, 0.5, 0.51, 0.52];
         assert_eq!(contiguous_runs(&ts), vec![0..4, 4..7]);
         assert_eq!(contiguous_runs(&[0.0]), vec![0..1]);
+        assert!(contiguous_runs(&[]).is_empty());
     }
 
     #[test]
@@ -252,7 +253,6 @@ mod tests {
         // No gap: nothing to allocate.
         assert!(missing_frames(&[0.0, 0.01, 0.02, 0.04], 5.0).is_empty());
         assert!(missing_frames(&[], 5.0).is_empty());
-        assert!(contiguous_runs(&[]).is_empty());
     }
 
     #[test]
