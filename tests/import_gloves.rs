@@ -410,3 +410,82 @@ fn bad_input_names_its_file_and_place_and_changes_nothing() {
     assert!(r.stderr.contains("index_dip") && r.stderr.contains("index_dij"), "{}", r.stderr);
     assert!(!new_dir.join("session.json").exists());
 }
+
+/// `file` with its time column divided by `factor`: the same samples at a
+/// `factor` times higher rate.
+fn faster(file: &Path, out: &Path, factor: f64) {
+    let text = std::fs::read_to_string(file).expect("read");
+    let rows: Vec<String> = text
+        .lines()
+        .map(|l| match l.split_once(',') {
+            Some((t, rest)) => match t.parse::<f64>() {
+                Ok(v) => format!("{:.6},{rest}", v / factor),
+                Err(_) => l.to_string(),
+            },
+            None => l.to_string(),
+        })
+        .collect();
+    std::fs::write(out, rows.join("\n") + "\n").expect("written");
+}
+
+#[test]
+fn a_file_recorded_at_another_rate_is_resampled_to_the_sessions() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let m = manifest_dir(
+        tmp.path(),
+        "labels.csv",
+        "file,user,transcription,split\n\
+         rec/u1_mug.csv,U1,PoS,train\n\
+         rec/u1_pen.csv,U1,Tip,train\n\
+         rec/u3_pen.csv,U3,Tip,test\n",
+    );
+    // 60 Hz recordings, and one at 120 Hz.
+    faster(&tmp.path().join("rec/u1_pen.csv"), &tmp.path().join("rec/u3_pen.csv"), 2.0);
+    let dir = tmp.path().join("sess");
+    let r = new_session(&asset("mappings/xist_dataglove.json"), &dir, &["--manifest", &s(&m)]);
+    assert!(r.ok, "{}", r.stderr);
+    assert!(r.stdout.contains("u1_mug: 36 frames, 0.58 s, median period 16.70 ms, no gaps\n"), "{}", r.stdout);
+    assert!(
+        r.stdout.contains("u3_pen: 18 frames, 0.28 s, median period 16.70 ms, no gaps, resampled from 119.8 Hz to the session's 59.9 Hz"),
+        "{}",
+        r.stdout
+    );
+    // Into the existing session: its own rate decides; --keep-rate keeps the file's.
+    let file = tmp.path().join("rec/u4_pen.csv");
+    faster(&tmp.path().join("rec/u1_pen.csv"), &file, 2.0);
+    let (d, f) = (s(&dir), s(&file));
+    let mapping = s(&asset("mappings/xist_dataglove.json"));
+    let import = |extra: &[&str]| {
+        let mut args = vec!["import", "csv", "--mapping", &mapping, "--session", &d, "--user", "U4", "--label", "Tip"];
+        args.extend_from_slice(extra);
+        args.push(&f);
+        grasplab(&args)
+    };
+    let r = import(&[]);
+    assert!(
+        r.ok && r.stdout.contains("u4_pen: 18 frames") && r.stdout.contains("to the session's 59.9 Hz"),
+        "{}",
+        r.stdout
+    );
+    std::fs::rename(&file, tmp.path().join("rec/u5_pen.csv")).expect("renamed");
+    let f5 = s(&tmp.path().join("rec/u5_pen.csv"));
+    let r = grasplab(&[
+        "import",
+        "csv",
+        "--mapping",
+        &mapping,
+        "--session",
+        &d,
+        "--user",
+        "U5",
+        "--label",
+        "Tip",
+        "--keep-rate",
+        &f5,
+    ]);
+    assert!(r.ok && r.stdout.contains("u5_pen: 36 frames, 0.29 s, median period 8.35 ms, no gaps\n"), "{}", r.stdout);
+    let session = Session::load(&dir).expect("loads");
+    let period = |id: &str| grasplab::data::timing::median_period(&session.demonstration(id).expect(id).timestamps);
+    assert!((period("u4_pen").expect("period") - 0.0167).abs() < 1e-4);
+    assert!((period("u5_pen").expect("period") - 0.00835).abs() < 1e-4);
+}
