@@ -201,18 +201,10 @@ pub struct ImportCsvArgs {
     /// With --concat: the time between two joined files, recorded as a gap.
     #[arg(long, value_name = "MS", default_value_t = DEFAULT_JOIN_GAP_MS)]
     pub join_gap_ms: f64,
-    /// Resample to this fixed rate (linear interpolation). Without it, a file
-    /// recorded more than 20 % faster or slower than the session's rate (the
-    /// median of its recordings', or of this import's files for a new
-    /// session) is resampled to that rate, and the others keep their
-    /// recorded timestamps.
-    #[arg(long, value_name = "HZ", conflicts_with = "keep_rate")]
+    /// Resample to this fixed rate (linear interpolation); without it the
+    /// recorded timestamps are kept.
+    #[arg(long, value_name = "HZ")]
     pub resample: Option<f64>,
-    /// Keep every file's recorded rate, even where it differs from the
-    /// session's (the models count frames: durations and deltas then differ
-    /// between recordings).
-    #[arg(long)]
-    pub keep_rate: bool,
     /// With --resample: never interpolate across a step between recorded
     /// frames longer than this; the frames inside it are left out (the gap stays).
     #[arg(long, value_name = "MS", default_value_t = DEFAULT_MAX_GAP_MS)]
@@ -475,11 +467,6 @@ pub fn import_csv(a: &ImportCsvArgs) -> Result<()> {
         concat: a.concat,
         join_gap_ms: a.join_gap_ms,
         on_read: None,
-        rate_tolerance: (!a.keep_rate).then_some(crate::ingest::csv::DEFAULT_RATE_TOLERANCE),
-        session_rate_hz: match &store {
-            Some(st) if !a.keep_rate && a.resample.is_none() => sampled_rate_hz(st, &session)?,
-            _ => None,
-        },
     };
     // A bar over the bytes read for imports that take more than a moment
     // (indicatif draws nothing when stderr is not a terminal).
@@ -540,22 +527,6 @@ pub fn import_csv(a: &ImportCsvArgs) -> Result<()> {
     }
     println!("imported {} demonstrations into {}", n_demos, show(&a.session));
     Ok(())
-}
-
-/// Recordings read to learn an existing session's sampling rate: enough for
-/// a median, few enough that an import into hours of recordings stays quick.
-const RATE_SAMPLE: usize = 9;
-
-/// The session's sampling rate from up to [`RATE_SAMPLE`] of its recordings,
-/// spread over it (the index loaded without frames has no timestamps).
-fn sampled_rate_hz(store: &Store, session: &Session) -> Result<Option<f64>> {
-    let n = session.demonstrations.len();
-    let step = n.div_ceil(RATE_SAMPLE).max(1);
-    let mut stamps = Vec::new();
-    for d in session.demonstrations.iter().step_by(step) {
-        stamps.push(store.load_demonstration(&d.id)?.timestamps);
-    }
-    Ok(crate::ingest::csv::median_rate_hz(stamps.iter().map(|t| t.as_slice())))
 }
 
 fn load_with_demo(dir: &Path, id: &str) -> Result<(Session, usize)> {

@@ -153,21 +153,7 @@ pub struct ImportSettings {
     /// Told how many bytes of the files were read so far, as they are read
     /// (a progress bar for long imports).
     pub on_read: Option<ReadObserver>,
-    /// Without `resample`: a file whose median rate differs from the
-    /// session's by more than this factor is resampled to the session's rate
-    /// (the median rate of the session's recordings, or of the files of this
-    /// import for a session without any), since the models count frames.
-    /// `None` keeps every file's own rate (`--keep-rate`).
-    pub rate_tolerance: Option<f64>,
-    /// The session's rate (Hz) when the caller read it (a session loaded
-    /// without frames has no timestamps to take it from; see
-    /// [`median_rate_hz`]); otherwise it comes from the session's
-    /// demonstrations, or from this import's files.
-    pub session_rate_hz: Option<f64>,
 }
-
-/// The default [`ImportSettings::rate_tolerance`]: a fifth faster or slower.
-pub const DEFAULT_RATE_TOLERANCE: f64 = 1.2;
 
 /// A callback told the running total of bytes read by an import.
 #[derive(Clone)]
@@ -227,8 +213,6 @@ impl Default for ImportSettings {
             concat: false,
             join_gap_ms: DEFAULT_JOIN_GAP_MS,
             on_read: None,
-            rate_tolerance: Some(DEFAULT_RATE_TOLERANCE),
-            session_rate_hz: None,
         }
     }
 }
@@ -245,11 +229,6 @@ impl ImportSettings {
         }
         if !(self.join_gap_ms.is_finite() && self.join_gap_ms > 0.0) {
             bail!("the time between joined files must be a positive number of ms, got {}", self.join_gap_ms);
-        }
-        if let Some(t) = self.rate_tolerance {
-            if !(t.is_finite() && t >= 1.0) {
-                bail!("the rate tolerance must be a factor of at least 1, got {t}");
-            }
         }
         Ok(())
     }
@@ -419,16 +398,6 @@ pub fn prepare_manifest_import(
     Ok(import)
 }
 
-/// The median of recordings' median sampling rates (Hz), from their
-/// timestamps; `None` when none has a usable rate (no frames, or timestamps
-/// not loaded).
-pub fn median_rate_hz<'a>(recordings: impl Iterator<Item = &'a [f64]>) -> Option<f64> {
-    let mut rates: Vec<f64> =
-        recordings.filter_map(|ts| median_period(ts).filter(|p| *p > 0.0).map(|p| 1.0 / p)).collect();
-    rates.sort_by(f64::total_cmp);
-    rates.get(rates.len() / 2).copied()
-}
-
 /// A demonstration id from free text (a group key): as [`demo_id_for`] does with a file stem.
 fn sanitize_id(text: &str) -> String {
     demo_id_for(Path::new(&format!("{text}.csv")))
@@ -485,13 +454,13 @@ fn build_import(
     let policy = if opts.interpolate_non_finite { NonFinite::Interpolate } else { NonFinite::Refuse };
     let max_gap_s = settings.max_gap_ms / 1000.0;
     let read_so_far = std::cell::Cell::new(0u64);
-    // Every file first: the session's rate may come from this import's files.
-    let mut read: Vec<Vec<Recording>> = Vec::with_capacity(planned.len());
-    for p in &planned {
-        let mut recs = Vec::with_capacity(p.files.len());
+    for (p, transcription) in planned.iter().zip(transcriptions) {
+        let mut timestamps: Vec<f64> = Vec::new();
+        let mut data: Vec<f64> = Vec::new();
+        let mut left_out = 0usize;
         for f in &p.files {
             let name = show(f);
-            let (rec, repaired) =
+            let (mut rec, repaired) =
                 read_file(f, mapping, &session.profile, policy, settings.on_read.as_ref(), &read_so_far)?;
             if !repaired.is_empty() {
                 out.warnings.push(interpolation_warning(&name, &repaired));
@@ -504,37 +473,10 @@ fn build_import(
                     if rec.len() == 1 { "" } else { "s" }
                 );
             }
-            recs.push(rec);
-        }
-        read.push(recs);
-    }
-    let session_rate = if opts.resample.is_none() && settings.rate_tolerance.is_some() {
-        settings
-            .session_rate_hz
-            .or_else(|| median_rate_hz(session.demonstrations.iter().map(|d| d.timestamps.as_slice())))
-            .or_else(|| median_rate_hz(read.iter().flatten().map(|r| r.timestamps.as_slice())))
-    } else {
-        None
-    };
-    for ((p, transcription), recs) in planned.iter().zip(transcriptions).zip(read) {
-        let mut timestamps: Vec<f64> = Vec::new();
-        let mut data: Vec<f64> = Vec::new();
-        let mut left_out = 0usize;
-        let mut rate_changes: Vec<String> = Vec::new();
-        for (f, mut rec) in p.files.iter().zip(recs) {
-            let name = show(f);
-            let own_hz = median_period(&rec.timestamps).map_or(f64::NAN, |p| 1.0 / p);
-            let target = opts.resample.or_else(|| {
-                let (hz, tol) = (session_rate?, settings.rate_tolerance?);
-                (own_hz > tol * hz || own_hz * tol < hz).then_some(hz)
-            });
-            if let Some(hz) = target {
+            if let Some(hz) = opts.resample {
                 let (r, absent) = resample_within(&rec, hz, Some(max_gap_s), &name)?;
                 rec = r;
                 left_out += absent;
-                if opts.resample.is_none() {
-                    rate_changes.push(format!("{own_hz:.1} Hz"));
-                }
             }
             // Joined files continue the time axis after a gap of join_gap_ms.
             let shift = timestamps.last().map_or(0.0, |&t| t + settings.join_gap_ms / 1000.0);
@@ -582,18 +524,8 @@ fn build_import(
                 settings.join_gap_ms
             ));
         }
-        if let (None, Some(hz), false) = (opts.resample, session_rate, rate_changes.is_empty()) {
-            line.push_str(&format!(
-                ", resampled from {} to the session's {hz:.1} Hz (recorded more than {:.0} % off it; \
-                 --keep-rate keeps the recorded rate)",
-                rate_changes.join(", "),
-                100.0 * (settings.rate_tolerance.unwrap_or(1.0) - 1.0)
-            ));
-        }
         if let Some(hz) = opts.resample {
             line.push_str(&format!(", resampled to {hz} Hz"));
-        }
-        if opts.resample.is_some() || !rate_changes.is_empty() {
             if left_out > 0 {
                 line.push_str(&format!(
                     " ({left_out} frames left out in steps longer than {} ms)",
