@@ -525,8 +525,8 @@ pub fn rate_note(demos: &[&Demonstration]) -> Option<String> {
     }
     let listed: Vec<String> = counts.iter().map(|(h, n)| format!("{h} Hz: {n}")).collect();
     Some(format!(
-        "the training recordings were sampled at different rates ({}); the models count frames, so durations \
-         and deltas differ between them: import them again at one rate (`grasplab import csv --resample HZ`)",
+        "the training recordings were sampled at different rates ({}); the models count frames, so a grasp \
+         lasts more frames in the faster ones (`grasplab import csv --resample HZ` imports at one rate)",
         listed.join(", ")
     ))
 }
