@@ -105,6 +105,12 @@ pub struct ZoomFigures {
     pub plot_points_max: usize,
     /// The pixel columns of the plots.
     pub plot_columns: usize,
+    /// Frames that overlapped a machine stall ([`super::stall_watch`]): the
+    /// machine, not the app, took their time.
+    pub stalled_frames: usize,
+    /// UI work per frame over the frames outside machine stalls, wall-clock
+    /// milliseconds: median, 95th percentile, maximum.
+    pub ui_ms_outside_stalls: [f64; 3],
 }
 
 /// What `grasplab bench app` prints.
@@ -140,6 +146,9 @@ pub struct BenchAppReport {
     /// With `--with-recording`: what the Record window recorded meanwhile.
     #[serde(default)]
     pub background_recording: Option<String>,
+    /// Machine stalls seen while scrubbing (a sleeping thread woken over
+    /// 10 ms late), and the longest in milliseconds.
+    pub stalls: (usize, f64),
 }
 
 /// Runs the benchmark and prints it.
@@ -340,9 +349,13 @@ pub fn measure(args: &BenchAppArgs) -> Result<BenchAppReport> {
         true => Some(start_background_recording(&mut headless)?),
         false => None,
     };
+    let watch = super::stall_watch::StallWatch::start();
     for &span in &ZOOM_SPANS {
-        zooms.push(scrub(&mut headless, &probe, &axis, span.min(duration), n, size[0])?);
+        zooms.push(scrub(&mut headless, &probe, &axis, span.min(duration), n, size[0], &watch)?);
     }
+    let seen = watch.stalls();
+    drop(watch);
+    let longest = seen.iter().map(|(a, b)| (*b - *a).as_secs_f64() * 1000.0).fold(0.0, f64::max);
     let background_recording = match live {
         Some(live) => Some(finish_background_recording(&mut headless, live)?),
         None => None,
@@ -370,6 +383,7 @@ pub fn measure(args: &BenchAppArgs) -> Result<BenchAppReport> {
         threads: rayon::current_num_threads(),
         background_training,
         background_recording,
+        stalls: (seen.len(), longest),
     })
 }
 
@@ -383,11 +397,13 @@ fn scrub(
     span: f64,
     n: usize,
     width: f32,
+    watch: &super::stall_watch::StallWatch,
 ) -> Result<ZoomFigures> {
     let duration = axis.duration();
     let (mut ui_t, mut ui_cpu, mut tess_t, mut shapes, mut verts) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut timeline_max, mut points_max, mut plot_columns) = (0usize, 0usize, 0usize);
+    let mut spans = Vec::with_capacity(n);
     for i in 0..n {
         let frac = i as f64 / (n - 1) as f64;
         let view = TimeView { start: (duration - span) * frac, span };
@@ -396,6 +412,7 @@ fn scrub(
         let (t, cpu) = (Instant::now(), thread_cpu_ms());
         let out = headless.frame();
         ui_t.push(ms(t));
+        spans.push((t, Instant::now()));
         ui_cpu.push(cpu.zip(thread_cpu_ms()).map_or(0.0, |(a, b)| b - a));
         shapes.push(out.len());
         let t = Instant::now();
@@ -412,7 +429,18 @@ fn scrub(
     }
     shapes.sort_unstable();
     verts.sort_unstable();
+    // A stall is noted when the sleeper wakes, after the frame it fell in.
+    std::thread::sleep(super::stall_watch::STALL * 2);
+    let stalls = watch.stalls();
+    let outside: Vec<f64> = ui_t
+        .iter()
+        .zip(&spans)
+        .filter(|(_, &(a, b))| !super::stall_watch::StallWatch::overlaps(&stalls, a, b))
+        .map(|(t, _)| *t)
+        .collect();
     Ok(ZoomFigures {
+        stalled_frames: n - outside.len(),
+        ui_ms_outside_stalls: percentiles(&outside),
         span_s: span,
         frames: n,
         ui_ms: percentiles(&ui_t),
@@ -569,6 +597,26 @@ pub fn render(r: &BenchAppReport) -> String {
             z.plot_columns,
         );
     }
+    let stalled: Vec<String> = r
+        .zooms
+        .iter()
+        .filter(|z| z.stalled_frames > 0)
+        .map(|z| {
+            format!(
+                "{:.0} s: {} frame(s), max {:.2} ms without them",
+                z.span_s, z.stalled_frames, z.ui_ms_outside_stalls[2]
+            )
+        })
+        .collect();
+    s += &format!(
+        "machine stalls (a sleeping thread woken over 10 ms late: the machine, not the app, was not running): {}{}\n",
+        r.stalls.0,
+        if r.stalls.0 > 0 {
+            format!(", longest {:.1} ms; frames overlapping one per zoom level: {}", r.stalls.1, stalled.join("; "))
+        } else {
+            String::new()
+        }
+    );
     if let Some(b) = &r.background_recording {
         s += &format!("while recording: {b}\n");
     }
@@ -674,8 +722,11 @@ mod tests {
             assert!(z.plot_columns > 100 && z.plot_columns < 1000, "{}", z.plot_columns);
             assert!(z.plot_points_max > 0 && z.plot_points_max <= z.plot_columns, "{z:?}");
             assert!(z.app_shapes[0] > 0 && z.ui_ms[0] > 0.0);
+            // Frames outside machine stalls are a subset: never slower at the top.
+            assert!(z.stalled_frames <= z.frames && z.ui_ms_outside_stalls[2] <= z.ui_ms[2], "{z:?}");
         }
         let text = render(&r);
         assert!(text.contains("open:") && text.contains("1 min"), "{text}");
+        assert!(text.contains("machine stalls (a sleeping thread woken over 10 ms late"), "{text}");
     }
 }

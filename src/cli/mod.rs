@@ -19,6 +19,7 @@ pub mod mask_cmd;
 pub mod progress;
 pub mod sample_cmd;
 pub mod session_cmds;
+pub mod stall_watch;
 
 use anyhow::Result;
 use clap::{Args, Parser, Subcommand};
