@@ -411,8 +411,9 @@ fn scrub(
         headless.app_mut().apply(TimeCommand::Seek(view.start + span * frac));
         let (t, cpu) = (Instant::now(), thread_cpu_ms());
         let out = headless.frame();
-        ui_t.push(ms(t));
-        spans.push((t, Instant::now()));
+        let end = Instant::now();
+        ui_t.push((end - t).as_secs_f64() * 1000.0);
+        spans.push((t, end));
         ui_cpu.push(cpu.zip(thread_cpu_ms()).map_or(0.0, |(a, b)| b - a));
         shapes.push(out.len());
         let t = Instant::now();

@@ -909,12 +909,17 @@ impl<'a> Decoder<'a> {
     }
 }
 
+/// A decoder for a whole recording: nothing is decided before its end.
+fn batch_decoder<'a>(set: &'a ModelSet, net: &'a Network, cfg: &DecodeConfig) -> Result<Decoder<'a>, DecodeError> {
+    Decoder::new(set, net, DecodeConfig { max_latency: None, decision_margin: None, ..cfg.clone() })
+}
+
 /// Decodes a whole observation matrix.
 pub fn decode(set: &ModelSet, net: &Network, obs: &ObsMatrix, cfg: &DecodeConfig) -> Result<Decoded, DecodeError> {
     if obs.is_empty() {
         return Err(DecodeError::NoPath(0));
     }
-    let mut d = Decoder::new(set, net, DecodeConfig { max_latency: None, decision_margin: None, ..cfg.clone() })?;
+    let mut d = batch_decoder(set, net, cfg)?;
     for x in obs.frames() {
         d.push(x)?;
     }
@@ -928,8 +933,9 @@ pub fn decode(set: &ModelSet, net: &Network, obs: &ObsMatrix, cfg: &DecodeConfig
 /// observations ([`Decoder::push_missing`]), so a grasp that falls mostly
 /// into a pause still has the time its model needs, and the segments are
 /// returned in observed frames: each covers the observed frames of its span,
-/// a segment that covered missing time only is dropped, and neighbours of one
-/// label that meet so are merged. Without missing time it is [`decode`].
+/// a segment that covered missing time only is dropped, and the two beside
+/// it are merged when they have one label. Without missing time it is
+/// [`decode`].
 pub fn decode_with_missing(
     set: &ModelSet,
     net: &Network,
@@ -943,7 +949,7 @@ pub fn decode_with_missing(
     if obs.is_empty() {
         return Err(DecodeError::NoPath(0));
     }
-    let mut d = Decoder::new(set, net, DecodeConfig { max_latency: None, decision_margin: None, ..cfg.clone() })?;
+    let mut d = batch_decoder(set, net, cfg)?;
     // The position of each observed frame in the decoded sequence.
     let mut at = Vec::with_capacity(obs.len());
     let mut pos = 0usize;
@@ -964,14 +970,19 @@ pub fn decode_with_missing(
 /// frames, whose positions in that sequence `at` holds (rising).
 fn to_observed(segments: &[Segment], at: &[usize]) -> Vec<Segment> {
     let mut out: Vec<Segment> = Vec::with_capacity(segments.len());
+    // Whether a segment was dropped since the last one kept: only then do
+    // two of one label meet (the decoder may give A A on its own).
+    let mut dropped = false;
     for s in segments {
         let first = at.partition_point(|&p| p < s.start);
         let past = at.partition_point(|&p| p <= s.end);
         if first >= past {
+            dropped = true;
             continue;
         }
+        let merge = std::mem::take(&mut dropped);
         match out.last_mut() {
-            Some(prev) if prev.label == s.label => {
+            Some(prev) if merge && prev.label == s.label => {
                 prev.end = past - 1;
                 prev.score += s.score;
             }
@@ -1192,6 +1203,14 @@ mod tests {
         let obs = ObsMatrix::from_flat(1, vec![0.0, 1.0, -5.0]).unwrap();
         let d = decode_with_missing(&set, &net, &obs, &[0, 0, 2], &cfg).unwrap();
         assert_eq!(span(&d), [s("A", 0, 1), s("C", 2, 2)]);
+        // Two segments of one label stay two unless a dropped one stood between.
+        let seg = |l: &str, a, b| Segment::new(l, a, b);
+        let at = [0, 1, 4, 5];
+        let kept = to_observed(&[seg("A", 0, 0), seg("A", 1, 1), seg("B", 2, 3), seg("A", 4, 5)], &at);
+        assert_eq!(
+            kept.iter().map(|x| (x.label.as_str(), x.start, x.end)).collect::<Vec<_>>(),
+            [("A", 0, 0), ("A", 1, 3)]
+        );
         // Without missing time it is plain decoding.
         let obs = ObsMatrix::from_flat(1, vec![0.0, 1.0, 1.1, 5.0, 6.0, -5.0, -3.0]).unwrap();
         assert_eq!(
