@@ -452,7 +452,7 @@ mod tests {
                 .zip(&obs)
                 .zip(labels.iter().zip(&weights))
                 .map(|((d, o), (l, w))| AdaptExample {
-                    example: Example { id: &d.id, obs: o, labels: l, segments: None },
+                    example: Example { id: &d.id, obs: o, labels: l, segments: None, missing: &[] },
                     frame_weights: Some(w),
                 })
                 .collect();
