@@ -160,11 +160,8 @@ pub fn measure(args: &BenchArgs, mem: &dyn MemoryProbe) -> Result<BenchReport> {
     let dsec = median(times);
 
     // Training: one embedded iteration from a flat start.
-    let ex: Vec<Example<'_>> = task
-        .demos
-        .iter()
-        .map(|(obs, _, words)| Example { id: "", obs, labels: words, segments: None, missing: &[] })
-        .collect();
+    let ex: Vec<Example<'_>> =
+        task.demos.iter().map(|(obs, _, words)| Example { id: "", obs, labels: words, segments: None }).collect();
     let train_frames: usize = ex.iter().map(|e| e.obs.len()).sum();
     let set = flat_start(&inv, &topo, &ex, 0.01)?;
     let prep = TranscriptionPrep::default();

@@ -410,10 +410,8 @@ fn init(a: &InitArgs) -> Result<()> {
     let (dim, proto_name) = proto_dim.ok_or_else(|| anyhow!("no prototype given"))?;
     let data = load_data(&a.files, Some((dim, &proto_name)))?;
     check_kinds(&data, kind, &proto_name)?;
-    let examples: Vec<Example<'_>> = data
-        .iter()
-        .map(|d| Example { id: &d.name, obs: &d.params.obs, labels: &[], segments: None, missing: &[] })
-        .collect();
+    let examples: Vec<Example<'_>> =
+        data.iter().map(|d| Example { id: &d.name, obs: &d.params.obs, labels: &[], segments: None }).collect();
     let frames: usize = data.iter().map(|d| d.params.obs.len()).sum();
     let (mean, var) = global_stats(&examples).ok_or_else(|| anyhow!("the {} files hold no frame", data.len()))?;
     for (k, v) in var.iter().enumerate() {
@@ -457,7 +455,7 @@ fn train(a: &TrainArgs) -> Result<()> {
     let examples: Vec<Example<'_>> = data
         .iter()
         .zip(&words)
-        .map(|(d, w)| Example { id: &d.name, obs: &d.params.obs, labels: w, segments: None, missing: &[] })
+        .map(|(d, w)| Example { id: &d.name, obs: &d.params.obs, labels: w, segments: None })
         .collect();
     // HERest uses the MLF as it is: no silence or garbage is added.
     let prep = TranscriptionPrep::none();

@@ -452,7 +452,7 @@ mod tests {
                 .zip(&obs)
                 .zip(labels.iter().zip(&weights))
                 .map(|((d, o), (l, w))| AdaptExample {
-                    example: Example { id: &d.id, obs: o, labels: l, segments: None, missing: &[] },
+                    example: Example { id: &d.id, obs: o, labels: l, segments: None },
                     frame_weights: Some(w),
                 })
                 .collect();

@@ -210,13 +210,7 @@ pub fn run_all(cfg: &ThesisConfig, tick: &(dyn Fn(&str) + Sync)) -> Result<Thesi
         let ex: Vec<_> = train_all
             .iter()
             .zip(&obs)
-            .map(|(d, o)| crate::model::train::Example {
-                id: &d.id,
-                obs: o,
-                labels: &d.transcription,
-                segments: None,
-                missing: &[],
-            })
+            .map(|(d, o)| crate::model::train::Example { id: &d.id, obs: o, labels: &d.transcription, segments: None })
             .collect();
         for k in 1..=cfg.max_iterations {
             if k > 1 {

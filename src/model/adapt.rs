@@ -1020,7 +1020,7 @@ mod tests {
         let set = one_state_set(&[vec![0.0]], 1.0);
         let obs = ObsMatrix::from_flat(1, vec![1.0, 2.0, 3.0]).unwrap();
         let labels = vec!["M0".to_string()];
-        let ex = [AdaptExample::from(Example { id: "a", obs: &obs, labels: &labels, segments: None, missing: &[] })];
+        let ex = [AdaptExample::from(Example { id: "a", obs: &obs, labels: &labels, segments: None })];
         let out = adapt(&set, &ex, &TranscriptionPrep::none(), &map_only(2.0, true)).unwrap();
         let g = &out.models.models[0].states[0].components[0];
         assert!((g.mean()[0] - 1.2).abs() < 1e-12, "{}", g.mean()[0]);
@@ -1041,14 +1041,14 @@ mod tests {
         let labels = vec!["M0".to_string()];
         let w = [1.0, 1.0, 0.0];
         let ex = [AdaptExample {
-            example: Example { id: "a", obs: &obs, labels: &labels, segments: None, missing: &[] },
+            example: Example { id: "a", obs: &obs, labels: &labels, segments: None },
             frame_weights: Some(&w),
         }];
         let out = adapt(&set, &ex, &TranscriptionPrep::none(), &map_only(2.0, false)).unwrap();
         assert!((out.models.models[0].states[0].components[0].mean()[0] - 0.75).abs() < 1e-12);
         assert!((out.report.occupancy - 2.0).abs() < 1e-12);
         let bad = [AdaptExample {
-            example: Example { id: "a", obs: &obs, labels: &labels, segments: None, missing: &[] },
+            example: Example { id: "a", obs: &obs, labels: &labels, segments: None },
             frame_weights: Some(&w[..2]),
         }];
         assert!(matches!(
@@ -1057,7 +1057,7 @@ mod tests {
         ));
         let none = [0.0; 3];
         let all_masked = [AdaptExample {
-            example: Example { id: "a", obs: &obs, labels: &labels, segments: None, missing: &[] },
+            example: Example { id: "a", obs: &obs, labels: &labels, segments: None },
             frame_weights: Some(&none),
         }];
         assert_eq!(
@@ -1078,7 +1078,7 @@ mod tests {
         };
         let obs = ObsMatrix::from_flat(1, vec![0.0, 0.5, -0.5]).unwrap();
         let labels = vec!["M0".to_string()];
-        let ex = [AdaptExample::from(Example { id: "a", obs: &obs, labels: &labels, segments: None, missing: &[] })];
+        let ex = [AdaptExample::from(Example { id: "a", obs: &obs, labels: &labels, segments: None })];
         let cfg = AdaptConfig {
             method: Method::Map,
             map: MapConfig { tau: 4.0, means: false, variances: false, weights: true, passes: 1 },
@@ -1118,7 +1118,7 @@ mod tests {
         let ex: Vec<AdaptExample<'_>> = data
             .iter()
             .zip(&ids)
-            .map(|((o, l), id)| AdaptExample::from(Example { id, obs: o, labels: l, segments: None, missing: &[] }))
+            .map(|((o, l), id)| AdaptExample::from(Example { id, obs: o, labels: l, segments: None }))
             .collect();
         let cfg = AdaptConfig {
             method: Method::Mllr,
@@ -1165,8 +1165,8 @@ mod tests {
         let o1 = ObsMatrix::from_rows(&[vec![10.0], vec![12.0]]).unwrap();
         let (l0, l1) = (vec!["M0".to_string()], vec!["M1".to_string()]);
         let ex = [
-            AdaptExample::from(Example { id: "a", obs: &o0, labels: &l0, segments: None, missing: &[] }),
-            AdaptExample::from(Example { id: "b", obs: &o1, labels: &l1, segments: None, missing: &[] }),
+            AdaptExample::from(Example { id: "a", obs: &o0, labels: &l0, segments: None }),
+            AdaptExample::from(Example { id: "b", obs: &o1, labels: &l1, segments: None }),
         ];
         let cfg = AdaptConfig {
             method: Method::Mllr,
@@ -1214,7 +1214,7 @@ mod tests {
         let data = [mk(0, 30), mk(1, 30), mk(2, 30), mk(3, 2)];
         let ex: Vec<AdaptExample<'_>> = data
             .iter()
-            .map(|(o, l)| AdaptExample::from(Example { id: "x", obs: o, labels: l, segments: None, missing: &[] }))
+            .map(|(o, l)| AdaptExample::from(Example { id: "x", obs: o, labels: l, segments: None }))
             .collect();
         let cfg = AdaptConfig {
             method: Method::Mllr,
@@ -1246,20 +1246,19 @@ mod tests {
         assert_eq!(adapt(&set, &[], &TranscriptionPrep::none(), &AdaptConfig::default()), Err(AdaptError::NoData));
         let obs = ObsMatrix::from_flat(3, vec![0.0; 6]).unwrap();
         let labels = vec!["M0".to_string()];
-        let ex =
-            [AdaptExample::from(Example { id: "u4_d1", obs: &obs, labels: &labels, segments: None, missing: &[] })];
+        let ex = [AdaptExample::from(Example { id: "u4_d1", obs: &obs, labels: &labels, segments: None })];
         let e = adapt(&set, &ex, &TranscriptionPrep::none(), &AdaptConfig::default()).unwrap_err();
         assert_eq!(e, AdaptError::Dimension { id: "u4_d1".into(), got: 3, want: 2 });
         assert!(e.to_string().contains("u4_d1") && e.to_string().contains("other features"));
         let obs = ObsMatrix::from_flat(2, vec![0.0; 6]).unwrap();
         let labels = vec!["Nope".to_string()];
-        let ex = [AdaptExample::from(Example { id: "x", obs: &obs, labels: &labels, segments: None, missing: &[] })];
+        let ex = [AdaptExample::from(Example { id: "x", obs: &obs, labels: &labels, segments: None })];
         assert!(matches!(
             adapt(&set, &ex, &TranscriptionPrep::none(), &AdaptConfig::default()),
             Err(AdaptError::UnknownLabel { .. })
         ));
         let labels = vec!["M0".to_string()];
-        let ex = [AdaptExample::from(Example { id: "x", obs: &obs, labels: &labels, segments: None, missing: &[] })];
+        let ex = [AdaptExample::from(Example { id: "x", obs: &obs, labels: &labels, segments: None })];
         let cfg = AdaptConfig {
             mllr: MllrConfig { blocks: Some(vec![1, 2]), min_occupancy: 0.0, ..Default::default() },
             ..Default::default()

@@ -181,41 +181,17 @@ pub fn accumulate_weighted(
     acc: &mut Accumulators,
     beam: Option<f64>,
 ) -> Result<f64, FbFailure> {
-    accumulate_with_missing(set, positions, obs, &[], weights, acc, beam)
-}
-
-/// [`accumulate_weighted`] over a recording with gaps: `missing[t]` frames of
-/// missing time (a driver's pause) come before observed frame `t`, as in
-/// [`super::decode::decode_with_missing`]. A missing frame has no
-/// observation: every state's output probability there is 1, its occupancy
-/// goes into no mean, variance or mixture weight, but the transitions taken
-/// through it are counted, so durations are learnt in recorded time (the
-/// time decoding sees) and not in the observed frames alone. `weights` has
-/// one entry per observed frame; a missing frame's transitions take the
-/// weight of the observed frame after it. With no missing frames this is
-/// exactly [`accumulate_weighted`]. The frame count added to `acc` is the
-/// observed frames'.
-pub fn accumulate_with_missing(
-    set: &ModelSet,
-    positions: &[usize],
-    obs: &ObsMatrix,
-    missing: &[usize],
-    weights: Option<&[f64]>,
-    acc: &mut Accumulators,
-    beam: Option<f64>,
-) -> Result<f64, FbFailure> {
+    let t_len = obs.len();
     if let Some(w) = weights {
-        if w.len() != obs.len() || w.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
-            return Err(FbFailure::BadWeights { frames: obs.len(), weights: w.len() });
+        if w.len() != t_len || w.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(FbFailure::BadWeights { frames: t_len, weights: w.len() });
         }
     }
-    let at = frame_map(obs.len(), missing);
-    let t_len = at.as_ref().map_or(obs.len(), Vec::len);
     let needed = min_duration(set, positions);
     if t_len < needed || positions.is_empty() {
         return Err(FbFailure::TooShort { frames: t_len, needed });
     }
-    let chain = Chain::new(set, positions, obs, at);
+    let chain = Chain::new(set, positions, obs);
     let mut beam = beam;
     for _ in 0..4 {
         match chain.backward(beam) {
@@ -232,33 +208,11 @@ pub fn accumulate_with_missing(
     }
 }
 
-/// Marks a frame of missing time in [`Chain::at`].
-const MISSING: usize = usize::MAX;
-
-/// Per frame of recorded time, the observed frame it is, or [`MISSING`];
-/// `None` when nothing is missing (frame t is observed frame t).
-fn frame_map(observed: usize, missing: &[usize]) -> Option<Vec<usize>> {
-    if missing.iter().take(observed).all(|&m| m == 0) {
-        return None;
-    }
-    let mut at = Vec::with_capacity(observed + missing.iter().take(observed).sum::<usize>());
-    for t in 0..observed {
-        at.extend(std::iter::repeat_n(MISSING, missing.get(t).copied().unwrap_or(0)));
-        at.push(t);
-    }
-    Some(at)
-}
-
 /// The composite model of one utterance with its output probabilities.
 struct Chain<'a> {
     set: &'a ModelSet,
     positions: &'a [usize],
     obs: &'a ObsMatrix,
-    /// Frames of recorded time (observed and missing).
-    t_len: usize,
-    /// Per frame of recorded time, its observed frame or [`MISSING`]; `None`
-    /// when every frame is observed.
-    at: Option<Vec<usize>>,
     table: EmissionTable,
     trans: Vec<LogTrans>,
     /// Per position: index into `trans` / the table's models.
@@ -340,7 +294,7 @@ struct Backward {
 }
 
 impl<'a> Chain<'a> {
-    fn new(set: &'a ModelSet, positions: &'a [usize], obs: &'a ObsMatrix, at: Option<Vec<usize>>) -> Self {
+    fn new(set: &'a ModelSet, positions: &'a [usize], obs: &'a ObsMatrix) -> Self {
         let mut uniq: Vec<usize> = positions.to_vec();
         uniq.sort_unstable();
         uniq.dedup();
@@ -356,17 +310,12 @@ impl<'a> Chain<'a> {
         cs_off.push(total);
         let (s_tab, n_comp) = (table.num_states(), table.num_components());
         let mixtures = n_comp != s_tab;
-        let t_len = at.as_ref().map_or(obs.len(), Vec::len);
-        // A missing frame keeps log b = 0 (probability 1) in every state.
+        let t_len = obs.len();
         let mut b = vec![0.0; t_len * s_tab];
         let mut comp_ll = if mixtures { vec![0.0; t_len * n_comp] } else { Vec::new() };
         let mut scratch = vec![0.0; n_comp];
         for t in 0..t_len {
-            let o = at.as_ref().map_or(t, |a| a[t]);
-            if o == MISSING {
-                continue;
-            }
-            table.compute(obs.frame(o), &mut scratch, &mut b[t * s_tab..(t + 1) * s_tab]);
+            table.compute(obs.frame(t), &mut scratch, &mut b[t * s_tab..(t + 1) * s_tab]);
             if mixtures {
                 comp_ll[t * n_comp..(t + 1) * n_comp].copy_from_slice(&scratch);
             }
@@ -375,16 +324,7 @@ impl<'a> Chain<'a> {
             .iter()
             .map(|tr| tr.dense.as_ref().map(|d| d.iter().map(|l| if *l > LSMALL { l.exp() } else { 0.0 }).collect()))
             .collect();
-        Self { set, positions, obs, t_len, at, table, trans, pos_u, cs_off, total, b, comp_ll, mixtures, dense_lin }
-    }
-
-    /// The observed frame at frame `t` of recorded time, `None` when missing.
-    #[inline]
-    fn observed(&self, t: usize) -> Option<usize> {
-        match &self.at {
-            None => Some(t),
-            Some(a) => (a[t] != MISSING).then_some(a[t]),
-        }
+        Self { set, positions, obs, table, trans, pos_u, cs_off, total, b, comp_ll, mixtures, dense_lin }
     }
 
     #[inline]
@@ -394,7 +334,7 @@ impl<'a> Chain<'a> {
 
     /// β and the entry likelihoods, pruned with `beam`; `None` when no path is left.
     fn backward(&self, beam: Option<f64>) -> Option<Backward> {
-        let (t_len, k_len, total) = (self.t_len, self.positions.len(), self.total);
+        let (t_len, k_len, total) = (self.obs.len(), self.positions.len(), self.total);
         let ek = k_len + 1;
         let mut beta = vec![LZERO; t_len * total];
         let mut bent = vec![LZERO; (t_len + 1) * ek];
@@ -480,7 +420,7 @@ impl<'a> Chain<'a> {
 
     /// The forward pass over states with a valid β, accumulating statistics.
     fn forward_accumulate(&self, back: &Backward, weights: Option<&[f64]>, acc: &mut Accumulators) -> f64 {
-        let (t_len, k_len, total) = (self.t_len, self.positions.len(), self.total);
+        let (t_len, k_len, total) = (self.obs.len(), self.positions.len(), self.total);
         let ek = k_len + 1;
         let (beta, bent, log_p) = (&back.beta, &back.bent, back.log_p);
         let (s_tab, n_comp) = (self.table.num_states(), self.table.num_components());
@@ -526,21 +466,10 @@ impl<'a> Chain<'a> {
             if t == t_len {
                 break;
             }
-            let observed = self.observed(t);
-            // The frame's observation; a missing frame has none (its
-            // transitions are counted, its occupancy goes nowhere).
-            let x = self.obs.frame(observed.unwrap_or(0));
-            // The frame's weight (a missing frame's is the next observed
-            // one's); multiplying by 1.0 is exact, so unweighted accumulation
-            // gives the same bits as before weights existed.
-            let w = match weights {
-                None => 1.0,
-                Some(w) => {
-                    let next = observed
-                        .or_else(|| self.at.as_ref().and_then(|a| a[t..].iter().find(|&&o| o != MISSING).copied()));
-                    next.map_or(0.0, |o| w[o])
-                }
-            };
+            let x = self.obs.frame(t);
+            // The frame's weight; multiplying by 1.0 is exact, so unweighted
+            // accumulation gives the same bits as before weights existed.
+            let w = weights.map_or(1.0, |w| w[t]);
             for k in 0..k_len {
                 let u = self.pos_u[k];
                 let tr = &self.trans[u];
@@ -621,10 +550,7 @@ impl<'a> Chain<'a> {
                             macc.trans[(j + 1) * n_all + tr.n + 1] += lx.exp() * w;
                         }
                     }
-                    // Occupancy, means and variances: observed frames only.
-                    if observed.is_none() {
-                        continue;
-                    }
+                    // Occupancy, means and variances.
                     let sacc = &mut macc.states[j];
                     sacc.occ += g;
                     let st = &self.set.models[m].states[j];
@@ -654,7 +580,7 @@ impl<'a> Chain<'a> {
             std::mem::swap(&mut alpha, &mut alpha_prev);
         }
         acc.log_prob += log_p;
-        acc.frames += self.obs.len();
+        acc.frames += t_len;
         acc.utterances += 1;
         log_p
     }
@@ -728,20 +654,19 @@ mod tests {
 
     /// Brute force: enumerate every state path through the chain, HTK style.
     /// A path is a sequence of (position, state) per frame; returns Σ P and the
-    /// expected occupancy of every (model, state). A `None` frame is missing
-    /// time: output probability 1 in every state, no occupancy counted.
-    fn brute(set: &ModelSet, positions: &[usize], obs: &[Option<f64>]) -> (f64, Vec<Vec<f64>>) {
+    /// expected occupancy of every (model, state).
+    fn brute(set: &ModelSet, positions: &[usize], obs: &[f64]) -> (f64, Vec<Vec<f64>>) {
         // States of the expanded chain: (position, emitting state 1..=n), plus
         // entry/exit handled by walking through non-emitting states.
         fn walk(
             set: &ModelSet,
             positions: &[usize],
-            obs: &[Option<f64>],
+            obs: &[f64],
             t: usize,
             k: usize,
             s: usize, // HTK state in model positions[k]; 0 = entry
             p: f64,
-            path: &mut Vec<(usize, usize, bool)>,
+            path: &mut Vec<(usize, usize)>,
             total: &mut f64,
             occ: &mut Vec<Vec<f64>>,
         ) {
@@ -757,18 +682,16 @@ mod tests {
                     if k + 1 == positions.len() {
                         if t == obs.len() {
                             *total += p * a;
-                            for &(mm, ss, seen) in path.iter() {
-                                if seen {
-                                    occ[mm][ss] += p * a;
-                                }
+                            for &(mm, ss) in path.iter() {
+                                occ[mm][ss] += p * a;
                             }
                         }
                     } else {
                         walk(set, positions, obs, t, k + 1, 0, p * a, path, total, occ);
                     }
                 } else if t < obs.len() {
-                    let b = obs[t].map_or(1.0, |o| m.states[next - 1].log_pdf(&[o]).exp());
-                    path.push((positions[k], next - 1, obs[t].is_some()));
+                    let b = m.states[next - 1].log_pdf(&[obs[t]]).exp();
+                    path.push((positions[k], next - 1));
                     walk(set, positions, obs, t + 1, k, next, p * a * b, path, total, occ);
                     path.pop();
                 }
@@ -794,8 +717,7 @@ mod tests {
                 let obs = ObsMatrix::from_flat(1, obs_v.to_vec()).unwrap();
                 let mut acc = Accumulators::new(&set);
                 let lp = accumulate(&set, &positions, &obs, &mut acc, None).unwrap();
-                let seen: Vec<Option<f64>> = obs_v.iter().map(|&o| Some(o)).collect();
-                let (p, occ) = brute(&set, &positions, &seen);
+                let (p, occ) = brute(&set, &positions, &obs_v);
                 assert!((lp - p.ln()).abs() < 1e-9, "tee {tee} {positions:?}: {lp} vs {}", p.ln());
                 for (m, row) in occ.iter().enumerate() {
                     for (j, o) in row.iter().enumerate() {
@@ -808,54 +730,6 @@ mod tests {
                 assert!((sum - obs_v.len() as f64).abs() < 1e-9);
             }
         }
-    }
-
-    #[test]
-    fn missing_frames_have_no_observation_and_no_occupancy() {
-        for tee in [false, true] {
-            let set = tiny(tee);
-            let obs_v = [-0.9, -1.2, 0.4, 1.6, 2.2];
-            let obs = ObsMatrix::from_flat(1, obs_v.to_vec()).unwrap();
-            // Two missing frames before observed frame 2, one before frame 4.
-            let missing = [0, 0, 2, 0, 1];
-            let timeline = [Some(-0.9), Some(-1.2), None, None, Some(0.4), Some(1.6), None, Some(2.2)];
-            for positions in [vec![0, 1], vec![0, 1, 0], vec![2, 0, 2], vec![0, 2, 1]] {
-                let mut acc = Accumulators::new(&set);
-                let lp = accumulate_with_missing(&set, &positions, &obs, &missing, None, &mut acc, None).unwrap();
-                let (p, occ) = brute(&set, &positions, &timeline);
-                assert!((lp - p.ln()).abs() < 1e-9, "tee {tee} {positions:?}: {lp} vs {}", p.ln());
-                for (m, row) in occ.iter().enumerate() {
-                    for (j, o) in row.iter().enumerate() {
-                        let got = acc.models[m].states[j].occ;
-                        assert!((got - o).abs() < 1e-9, "tee {tee} {positions:?} occ m{m} s{j}: {got} vs {o}");
-                    }
-                }
-                // Occupancy counts the observed frames only; the transitions
-                // are taken in every frame of recorded time.
-                let occ_sum: f64 = acc.models.iter().flat_map(|m| m.states.iter().map(|s| s.occ)).sum();
-                assert!((occ_sum - obs_v.len() as f64).abs() < 1e-9);
-                assert_eq!(acc.frames, obs_v.len());
-                let emitting_moves: f64 = acc
-                    .models
-                    .iter()
-                    .zip(&set.models)
-                    .map(|(a, m)| {
-                        let n = m.num_emitting() + 2;
-                        (1..n - 1).map(|i| a.trans[i * n..(i + 1) * n].iter().sum::<f64>()).sum::<f64>()
-                    })
-                    .sum();
-                // Every frame leaves its state once (to itself, another, or the exit).
-                assert!((emitting_moves - timeline.len() as f64).abs() < 1e-9, "{emitting_moves}");
-            }
-        }
-        // No missing time: exactly the plain accumulation.
-        let set = tiny(false);
-        let obs = ObsMatrix::from_flat(1, vec![-0.9, -1.2, 0.4, 1.6, 2.2, -0.4]).unwrap();
-        let (mut plain, mut none) = (Accumulators::new(&set), Accumulators::new(&set));
-        let a = accumulate(&set, &[0, 1, 0], &obs, &mut plain, None).unwrap();
-        let b = accumulate_with_missing(&set, &[0, 1, 0], &obs, &[0; 6], None, &mut none, None).unwrap();
-        assert_eq!(a, b);
-        assert_eq!(plain, none);
     }
 
     #[test]

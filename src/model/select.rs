@@ -220,7 +220,7 @@ mod tests {
         let obs = ObsMatrix::from_flat(1, vec![0.0, 1.0, 4.0, 4.0, 4.0]).unwrap();
         let segs = [Segment::new("A", 0, 1), Segment::new("B", 2, 4)];
         let labels = vec!["A".to_string(), "B".to_string()];
-        let ex = [Example { id: "h", obs: &obs, labels: &labels, segments: Some(&segs), missing: &[] }];
+        let ex = [Example { id: "h", obs: &obs, labels: &labels, segments: Some(&segs) }];
         let r = held_out_scores(&[&c0, &c1, &c2], &ex, &TranscriptionPrep::none()).unwrap();
         let ln_n = |x: f64, m: f64| -0.5 * ((2.0 * std::f64::consts::PI).ln() + (x - m) * (x - m));
         let want_a = ln_n(0.0, 0.0) + ln_n(1.0, 0.0) + 2.0 * 0.5f64.ln();
@@ -232,7 +232,7 @@ mod tests {
         assert_eq!(best[1].candidate, 1, "B: mean 4 fits the frames");
         assert!(r.total(1) > r.total(0));
         // Without segments the first candidate's forced alignment is used.
-        let ex = [Example { id: "h", obs: &obs, labels: &labels, segments: None, missing: &[] }];
+        let ex = [Example { id: "h", obs: &obs, labels: &labels, segments: None }];
         let r2 = held_out_scores(&[&c0, &c1], &ex, &TranscriptionPrep::none()).unwrap();
         assert_eq!(r2.scores[0][0].frames + r2.scores[0][1].frames, 5);
         assert_eq!(r2.best_per_model()[1].candidate, 1);
@@ -253,7 +253,7 @@ mod tests {
         let ex: Vec<Example<'_>> = task
             .demos
             .iter()
-            .map(|(obs, segs, words)| Example { id: "d", obs, labels: words, segments: Some(segs), missing: &[] })
+            .map(|(obs, segs, words)| Example { id: "d", obs, labels: words, segments: Some(segs) })
             .collect();
         let (train, held) = ex.split_at(16);
         let prep = TranscriptionPrep::default();
@@ -289,7 +289,7 @@ mod tests {
         assert_eq!(held_out_scores(&[&c0], &[], &TranscriptionPrep::none()), Err(SelectError::NoExamples));
         let obs = ObsMatrix::from_flat(2, vec![0.0; 4]).unwrap();
         let labels = vec!["A".to_string()];
-        let ex = [Example { id: "h", obs: &obs, labels: &labels, segments: None, missing: &[] }];
+        let ex = [Example { id: "h", obs: &obs, labels: &labels, segments: None }];
         assert!(matches!(
             held_out_scores(&[&c0], &ex, &TranscriptionPrep::none()),
             Err(SelectError::Dimension { got: 2, want: 1, .. })

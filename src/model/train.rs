@@ -10,7 +10,7 @@
 //! the same models bit for bit whatever the number of threads.
 
 use super::align::viterbi_model;
-use super::forward_backward::{accumulate, accumulate_with_missing, min_duration, Accumulators, FbFailure};
+use super::forward_backward::{accumulate, accumulate_weighted, min_duration, Accumulators, FbFailure};
 use super::gaussian::{Gaussian, Mixture};
 use super::hmm::{ModelSet, TopologyConfig};
 use super::labels::{ClassInventory, ClassRole};
@@ -36,13 +36,6 @@ pub struct Example<'a> {
     pub labels: &'a [String],
     /// Time-aligned segments, when a person corrected them (used by `bootstrap`).
     pub segments: Option<&'a [Segment]>,
-    /// Frames of missing time before each observed frame (a driver's pauses,
-    /// [`crate::data::timing::missing_frames`]); empty when there are none.
-    /// Embedded re-estimation runs through them
-    /// ([`super::forward_backward::accumulate_with_missing`]), so the models
-    /// learn durations in recorded time; the initialisations, which cut
-    /// observed frames into segments, ignore them.
-    pub missing: &'a [usize],
 }
 
 /// Which parameters re-estimation updates (HERest's `-u tmvw`).
@@ -773,7 +766,7 @@ pub(crate) fn describe_failure(f: &FbFailure) -> String {
 /// through the chain `positions[i]`, statistics summed in parallel in a fixed
 /// order (so the result does not depend on the thread count). `weights[i]`,
 /// when `weights` is not empty, weights example `i`'s frames (see
-/// [`super::forward_backward::accumulate_weighted`]). Returns the statistics and the examples left out.
+/// [`accumulate_weighted`]). Returns the statistics and the examples left out.
 /// Shared by training and adaptation (`adapt`), so both see the same
 /// statistics.
 pub(crate) fn accumulate_examples(
@@ -787,9 +780,7 @@ pub(crate) fn accumulate_examples(
 ) -> (Accumulators, Vec<Skipped>) {
     let (acc, skipped) = accumulate_all(set, examples.len(), control, progress, |i, acc| {
         let w = weights.get(i).copied().flatten();
-        accumulate_with_missing(set, &positions[i], examples[i].obs, examples[i].missing, w, acc, beam)
-            .err()
-            .map(|f| describe_failure(&f))
+        accumulate_weighted(set, &positions[i], examples[i].obs, w, acc, beam).err().map(|f| describe_failure(&f))
     });
     let skipped = skipped.into_iter().map(|(i, reason)| Skipped { id: examples[i].id.to_string(), reason }).collect();
     (acc, skipped)
@@ -1167,7 +1158,7 @@ mod tests {
         };
         let data = ObsMatrix::from_flat(1, vec![1.0, 2.0, 4.0, 5.0]).unwrap();
         let labels = vec!["A".to_string()];
-        let ex = [Example { id: "x", obs: &data, labels: &labels, segments: None, missing: &[] }];
+        let ex = [Example { id: "x", obs: &data, labels: &labels, segments: None }];
         let set = flat_start(&inv1(), &topo, &ex, 0.0).unwrap();
         // Flat start: mean 3, variance (4 + 1 + 1 + 4) / 4 = 2.5.
         assert!((set.models[0].states[0].components[0].mean()[0] - 3.0).abs() < 1e-12);
@@ -1198,7 +1189,7 @@ mod tests {
         // far-apart data makes the alignment certain.
         let data = ObsMatrix::from_flat(1, vec![0.0, 2.0, 100.0, 104.0]).unwrap();
         let labels = vec!["A".to_string(), "B".to_string()];
-        let ex = [Example { id: "x", obs: &data, labels: &labels, segments: None, missing: &[] }];
+        let ex = [Example { id: "x", obs: &data, labels: &labels, segments: None }];
         let mut set = flat_start(&inv, &topo, &ex, 0.0).unwrap();
         set.models[0].states[0] = Mixture::single(Gaussian::new(vec![1.0], vec![1.0]));
         set.models[1].states[0] = Mixture::single(Gaussian::new(vec![102.0], vec![4.0]));
@@ -1267,7 +1258,7 @@ mod tests {
         let ex: Vec<Example<'_>> = task
             .demos
             .iter()
-            .map(|(obs, segs, words)| Example { id: "d", obs, labels: words, segments: Some(segs), missing: &[] })
+            .map(|(obs, segs, words)| Example { id: "d", obs, labels: words, segments: Some(segs) })
             .collect();
         let topo = TopologyConfig::with_states(3);
         let garbage = inv.first_with_role(ClassRole::Garbage).unwrap();

@@ -351,17 +351,12 @@ pub fn adapt_to_user(
         beam: base.spec.reest.beam,
     };
     let mut notes = Vec::new();
-    // Gaps are missing time here too, as in training and decoding.
-    let missing = super::missing_of(demos);
     let (adapted, steps, method, prep_frames) = match opts.supervision {
         Supervision::Supervised => {
             let examples: Vec<AdaptExample<'_>> = demos
                 .iter()
                 .zip(&obs)
-                .zip(&missing)
-                .map(|((d, o), m)| {
-                    Example { id: &d.id, obs: o, labels: &d.transcription, segments: None, missing: m }.into()
-                })
+                .map(|(d, o)| Example { id: &d.id, obs: o, labels: &d.transcription, segments: None }.into())
                 .collect();
             let (a, m) = run_engine(&base.models, &examples, &base.spec.prep, opts.method, &cfg, &mut notes)?;
             // The frames of the demonstrations the engine could align.
@@ -369,7 +364,7 @@ pub fn adapt_to_user(
             (a, Vec::new(), m, used)
         }
         Supervision::Unsupervised { confidence } => {
-            progressive(base, demos, &obs, &missing, confidence, opts.method, &cfg, &mut notes)?
+            progressive(base, demos, &obs, confidence, opts.method, &cfg, &mut notes)?
         }
     };
     let (models, report) = adapted;
@@ -527,7 +522,6 @@ fn progressive(
     base: &TrainedModels,
     demos: &[&Demonstration],
     obs: &[ObsMatrix],
-    missing: &[Vec<usize>],
     confidence: f64,
     method: Method,
     cfg: &dyn Fn(Method) -> AdaptConfig,
@@ -568,10 +562,10 @@ fn progressive(
         }
         let examples: Vec<AdaptExample<'_>> = demos[..=k]
             .iter()
-            .zip(obs.iter().zip(missing))
+            .zip(obs)
             .zip(labels.iter().zip(&weights))
-            .map(|((d, (o, m)), (l, w))| AdaptExample {
-                example: Example { id: &d.id, obs: o, labels: l, segments: None, missing: m },
+            .map(|((d, o), (l, w))| AdaptExample {
+                example: Example { id: &d.id, obs: o, labels: l, segments: None },
                 frame_weights: Some(w),
             })
             .collect();

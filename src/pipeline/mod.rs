@@ -354,34 +354,15 @@ pub fn train(
 /// with their report: what every component count of one shape starts from.
 pub(crate) type SingleStage = (ModelSet, TrainReport);
 
-/// The training examples of `train` with their features, their missing time
-/// (`missing`, one list per demonstration, [`missing_of`]) and the segments
+/// The training examples of `train` with their features and the segments
 /// `start` gives them.
-fn examples_of<'a>(
-    train: &[&'a Demonstration],
-    obs: &'a [ObsMatrix],
-    missing: &'a [Vec<usize>],
-    start: &'a recipe::Start,
-) -> Vec<Example<'a>> {
+fn examples_of<'a>(train: &[&'a Demonstration], obs: &'a [ObsMatrix], start: &'a recipe::Start) -> Vec<Example<'a>> {
     train
         .iter()
         .zip(obs)
-        .zip(missing)
         .enumerate()
-        .map(|(k, ((d, o), m))| Example {
-            id: &d.id,
-            obs: o,
-            labels: &d.transcription,
-            segments: start.segments(k, d),
-            missing: m,
-        })
+        .map(|(k, (d, o))| Example { id: &d.id, obs: o, labels: &d.transcription, segments: start.segments(k, d) })
         .collect()
-}
-
-/// Each demonstration's frames of missing time, as decoding sees them
-/// ([`decode_demo`]), so training learns durations in the same time.
-fn missing_of(demos: &[&Demonstration]) -> Vec<Vec<usize>> {
-    demos.iter().map(|d| crate::data::timing::missing_frames(&d.timestamps, MAX_MISSING_S)).collect()
 }
 
 /// [`train`] with the shapes as the spec gives them. `single` is the
@@ -401,13 +382,12 @@ fn train_shaped(
     let input_notes = check_training_input(session, train, &obs, spec);
     let inv = &session.inventory;
     let resolved = recipe::resolve_start(session, train, spec);
-    let missing = missing_of(train);
     let realigned = match single {
-        None => realigned_start(inv, spec, &examples_of(train, &obs, &missing, &resolved), &resolved, control)?,
+        None => realigned_start(inv, spec, &examples_of(train, &obs, &resolved), &resolved, control)?,
         Some(_) => None,
     };
     let start = realigned.as_ref().unwrap_or(&resolved);
-    let examples = examples_of(train, &obs, &missing, start);
+    let examples = examples_of(train, &obs, start);
     let (mut models, mut report) = match single {
         Some((m, r)) => (m.clone(), r.clone()),
         None => {
