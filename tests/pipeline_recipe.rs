@@ -167,5 +167,28 @@ fn recordings_with_gaps_are_recognised_in_their_observed_frames() {
         // The segments tile the recorded frames, not the frames with the pauses filled in.
         grasplab::data::demonstration::check_segments(&h.segments, d.frame_count())
             .unwrap_or_else(|e| panic!("{}: {e}", d.id));
+        // Live recognition at the recording's own period decodes the pauses
+        // as missing time too: its segments, with neighbours of one label
+        // joined (the batch decoder joins them across a dropped segment),
+        // are recognize's.
+        let online = pipeline::online::OnlineModels::new(&s, tm.clone(), &d.user).expect("online models");
+        let period = grasplab::data::timing::median_period(&d.timestamps).expect("a period");
+        let mut r = online.recognizer(period).expect("a recogniser");
+        let mut live: Vec<Segment> = Vec::new();
+        for (t, f) in d.timestamps.iter().zip(d.raw.frames()) {
+            live.extend(r.push(*t, f).expect("pushes"));
+        }
+        live.extend(r.finish().expect("finishes"));
+        let joined = |v: &[Segment]| {
+            let mut out: Vec<(String, usize, usize)> = Vec::new();
+            for x in v {
+                match out.last_mut() {
+                    Some(prev) if prev.0 == x.label => prev.2 = x.end,
+                    _ => out.push((x.label.clone(), x.start, x.end)),
+                }
+            }
+            out
+        };
+        assert_eq!(joined(&live), joined(&h.segments), "{}", d.id);
     }
 }

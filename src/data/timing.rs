@@ -59,21 +59,30 @@ pub fn contiguous_runs(ts: &[f64]) -> Vec<std::ops::Range<usize>> {
 /// recordings without gaps cost nothing.
 pub fn missing_frames(ts: &[f64], max_s: f64) -> Vec<usize> {
     let Some(p) = median_period(ts) else { return Vec::new() };
-    let cap = (max_s / p).round().max(0.0) as usize;
     let mut out = vec![0; ts.len()];
     let mut any = false;
     for k in 1..ts.len() {
-        let step = ts[k] - ts[k - 1];
-        if step > GAP_FACTOR * p {
-            out[k] = ((step / p).round() as usize).saturating_sub(1).min(cap);
-            any |= out[k] > 0;
-        }
+        out[k] = missing_in_step(ts[k] - ts[k - 1], p, max_s);
+        any |= out[k] > 0;
     }
     if any {
         out
     } else {
         Vec::new()
     }
+}
+
+/// The frames of missing time in one step of `step` seconds between two
+/// frames of a stream with frame period `period`: none unless the step is a
+/// gap (over [`GAP_FACTOR`] periods), else the step in periods less one,
+/// rounded, and at most `max_s` seconds of them. The rule of
+/// [`missing_frames`], for a stream seen one frame at a time.
+pub fn missing_in_step(step: f64, period: f64, max_s: f64) -> usize {
+    if !(period > 0.0 && period.is_finite() && step > GAP_FACTOR * period) {
+        return 0;
+    }
+    let cap = (max_s / period).round().max(0.0) as usize;
+    ((step / period).round() as usize).saturating_sub(1).min(cap)
 }
 
 /// Recorded time of frame `frame` in seconds from the first frame, as shown

@@ -974,22 +974,30 @@ fn to_observed(segments: &[Segment], at: &[usize]) -> Vec<Segment> {
     // two of one label meet (the decoder may give A A on its own).
     let mut dropped = false;
     for s in segments {
-        let first = at.partition_point(|&p| p < s.start);
-        let past = at.partition_point(|&p| p <= s.end);
-        if first >= past {
+        let Some(o) = observed_span(s, at) else {
             dropped = true;
             continue;
-        }
+        };
         let merge = std::mem::take(&mut dropped);
         match out.last_mut() {
             Some(prev) if merge && prev.label == s.label => {
-                prev.end = past - 1;
+                prev.end = o.end;
                 prev.score += s.score;
             }
-            _ => out.push(Segment { label: s.label.clone(), start: first, end: past - 1, score: s.score }),
+            _ => out.push(o),
         }
     }
     out
+}
+
+/// One segment over a sequence with missing frames, on the observed frames
+/// whose positions in that sequence `at` holds (rising): the observed frames
+/// of its span, `None` when it covers missing time only. What a streaming
+/// caller maps each final segment with.
+pub fn observed_span(s: &Segment, at: &[usize]) -> Option<Segment> {
+    let first = at.partition_point(|&p| p < s.start);
+    let past = at.partition_point(|&p| p <= s.end);
+    (first < past).then(|| Segment { label: s.label.clone(), start: first, end: past - 1, score: s.score })
 }
 
 /// Forced alignment (HVite -a): the best segmentation of `obs` into exactly

@@ -18,11 +18,13 @@
 //!   session, without the one being made;
 //! - grasp starts moved to the contact onset (`snap_to_contacts`): not done
 //!   online (the decoder's start is printed); `recognize` does it afterwards;
-//! - what is a gap: the stream's nominal period, not the recording's median;
-//!   and `recognize` decodes a gap as missing time
-//!   ([`crate::model::decode::decode_with_missing`]) where the online decoder
-//!   goes straight on to the next frame, so on a stream with pauses the two
-//!   hypotheses can differ.
+//! - what is a gap: a step over [`crate::data::timing::GAP_FACTOR`] of the
+//!   stream's nominal period, not of the recording's median. A gap is decoded
+//!   as missing time as `recognize` does
+//!   ([`crate::model::decode::decode_with_missing`]), and each final segment
+//!   is mapped onto the observed frames; a segment inside a pause only is
+//!   dropped, but its neighbours are not merged when they share a label (the
+//!   batch decoder merges them; online the first was already given out).
 //!
 //! Latency: a segment is final when every surviving path agrees on it, which
 //! is some frames after it ended (the decoder looks for agreement every 8
@@ -32,12 +34,13 @@ use anyhow::{Context, Result};
 
 use crate::data::contacts::recording_rest_level;
 use crate::data::stream_features::StreamingFeatures;
+use crate::data::timing::missing_in_step;
 use crate::data::{Calibration, DeviceProfile, FeatureBlock, SensorMask, Session};
-use crate::model::decode::{DecodeConfig, Decoder};
+use crate::model::decode::{observed_span, DecodeConfig, Decoder};
 use crate::model::network::Network;
 use crate::model::Segment;
 
-use super::{network, TrainSpec, TrainedModels};
+use super::{network, TrainSpec, TrainedModels, MAX_MISSING_S};
 
 /// Seconds of recording from which the pads' rest levels are estimated,
 /// for model sets with pad baselines.
@@ -158,7 +161,18 @@ impl OnlineModels {
             Decoder::new(&self.tm.models, &self.net, DecodeConfig { ..self.spec.decode.clone() })?;
         let warming = self.spec.features.pad_baseline && !self.profile.pad_channels().is_empty();
         let features = if warming { None } else { Some(self.features(None, period)?) };
-        Ok(OnlineRecognizer { m: self, features, warm: Vec::new(), period, decoder, frames: 0 })
+        Ok(OnlineRecognizer {
+            m: self,
+            features,
+            warm: Vec::new(),
+            period,
+            decoder,
+            frames: 0,
+            last_ts: None,
+            missing: std::collections::VecDeque::new(),
+            at: Vec::new(),
+            decoded: 0,
+        })
     }
 
     fn features(&self, rests: Option<Vec<Option<f64>>>, period: f64) -> Result<StreamingFeatures> {
@@ -191,12 +205,24 @@ pub struct OnlineRecognizer<'m> {
     period: f64,
     decoder: Decoder<'m>,
     frames: usize,
+    /// The last raw frame's time.
+    last_ts: Option<f64>,
+    /// Per raw frame not yet decoded, the frames of missing time before it.
+    missing: std::collections::VecDeque<usize>,
+    /// The position of each decoded observed frame in the decoder's frames
+    /// (observed and missing).
+    at: Vec<usize>,
+    /// Frames given to the decoder, observed and missing.
+    decoded: usize,
 }
 
 impl OnlineRecognizer<'_> {
     /// Takes one raw frame (profile channel order, recording time `ts`) and
     /// returns the segments that became final.
     pub fn push(&mut self, ts: f64, raw: &[f64]) -> Result<Vec<Segment>> {
+        let gap = self.last_ts.map_or(0, |last| missing_in_step(ts - last, self.period, MAX_MISSING_S));
+        self.missing.push_back(gap);
+        self.last_ts = Some(ts);
         let feats = match &mut self.features {
             Some(f) => f.push(ts, raw)?,
             None => {
@@ -236,10 +262,25 @@ impl OnlineRecognizer<'_> {
                 t.apply_frame(&x, &mut y);
                 x = y;
             }
+            for _ in 0..self.missing.pop_front().unwrap_or(0) {
+                self.decoder
+                    .push_missing()
+                    .with_context(|| format!("recognising a pause before frame {}", self.frames))?;
+                self.decoded += 1;
+            }
             self.decoder.push(&x).with_context(|| format!("recognising frame {}", self.frames))?;
+            self.at.push(self.decoded);
+            self.decoded += 1;
             self.frames += 1;
         }
-        Ok(self.decoder.take_ready())
+        let ready = self.decoder.take_ready();
+        Ok(self.observed(&ready))
+    }
+
+    /// Final segments on the observed frames (those inside a pause only
+    /// dropped).
+    fn observed(&self, segs: &[Segment]) -> Vec<Segment> {
+        segs.iter().filter_map(|s| observed_span(s, &self.at)).collect()
     }
 
     /// Frames decoded so far.
@@ -262,7 +303,8 @@ impl OnlineRecognizer<'_> {
         };
         let mut out = self.decode(rest)?;
         let (segs, _) = self.decoder.finish().context("ending the recognition")?;
-        out.extend(segs);
+        // The decoder is spent: map with the positions directly.
+        out.extend(segs.iter().filter_map(|s| observed_span(s, &self.at)));
         Ok(out)
     }
 }
