@@ -2,7 +2,7 @@
 
 use super::progress::counter;
 use crate::experiment::thesis::{markdown, run_all, ThesisConfig};
-use anyhow::Result;
+use anyhow::{bail, Result};
 
 /// Which experiment.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -42,6 +42,15 @@ pub struct ExperimentArgs {
     /// Adaptation: the unsupervised confidence threshold, nats per frame.
     #[arg(long, allow_hyphen_values = true)]
     pub confidence: Option<f64>,
+    /// Adaptation: test demonstrations per user (default: the thesis corpus's
+    /// 28, 84 grasps, so one grasp is 1.2 points). More make each cell's
+    /// accuracy less noisy; the corpus then differs (training and test
+    /// demonstrations are recorded alternately).
+    #[arg(long)]
+    pub test_demos: Option<usize>,
+    /// Adaptation: MAP's prior weight tau, in frames (default 20, HTK's).
+    #[arg(long)]
+    pub tau: Option<f64>,
 }
 
 /// Runs `experiment`.
@@ -93,6 +102,19 @@ fn adaptation(a: &ExperimentArgs) -> Result<()> {
     }
     if a.all_users {
         cfg.targets = (0..cfg.corpus.users).collect();
+    }
+    if let Some(t) = a.tau {
+        super::checks::finite("--tau", t)?;
+        if t < 0.0 {
+            bail!("--tau must not be negative (got {t})");
+        }
+        cfg.tau = t;
+    }
+    if let Some(n) = a.test_demos {
+        if n == 0 {
+            bail!("--test-demos must be at least 1: the accuracy is measured on the test demonstrations");
+        }
+        cfg.corpus.demos_per_user = cfg.corpus.train_per_user + n;
     }
     with_progress(1 + 3 * cfg.targets.len() as u64, "training runs and users", a.json, |tick| run(&cfg, tick), markdown)
 }

@@ -106,6 +106,8 @@ pub struct Cell {
 /// The results for one target user.
 #[derive(Debug, Clone, Serialize)]
 pub struct UserResult {
+    /// Grasps in the user's test split.
+    pub test_grasps: usize,
     /// The user.
     pub user: String,
     /// The multi-user system trained without the user.
@@ -296,6 +298,11 @@ pub fn run(cfg: &AdaptationConfig, tick: &(dyn Fn(&str) + Sync)) -> Result<Adapt
                 }
             }
             let r = UserResult {
+                test_grasps: test
+                    .iter()
+                    .flat_map(|d| d.transcription.iter())
+                    .filter(|l| session.inventory.role_of(l) == Some(crate::model::ClassRole::Grasp))
+                    .count(),
                 user: user.to_string(),
                 without: accuracy(&session, &without, &test)?,
                 single: accuracy(&session, &single, &test)?,
@@ -332,7 +339,7 @@ pub fn markdown(r: &AdaptationReport) -> String {
         r.mllr.name()
     );
     for u in &r.users {
-        let _ = writeln!(s, "### {} (grasp accuracy % on {}'s test split)\n", u.user, u.user);
+        let _ = writeln!(s, "### {} (grasp accuracy % on {}'s test split, {} grasps)\n", u.user, u.user, u.test_grasps);
         let _ = writeln!(
             s,
             "multi-user without {}: {:.1}; single-user {}: {:.1}; multi-user with {}'s training data: {:.1}\n",
@@ -470,6 +477,8 @@ mod tests {
         assert_eq!(r.users.len(), 1);
         let u = &r.users[0];
         assert_eq!(u.user, "User4");
+        // The quick corpus: 4 test demonstrations of 3 grasps each.
+        assert_eq!(u.test_grasps, 12);
         // Counts 1 and 3, eight columns each (MAP, MLLR per block, MLLR of the
         // bias, the bias then MAP).
         assert_eq!(u.cells.len(), 16);
@@ -479,6 +488,7 @@ mod tests {
         }
         let text = markdown(&r);
         assert!(text.contains("| 3 |") && text.contains("MAP unsupervised"), "{text}");
+        assert!(text.contains("User4's test split, 12 grasps"), "{text}");
         assert!(text.contains("MLLR (bias) unsupervised") && text.contains("mllr-bias unsup"), "{text}");
     }
 }

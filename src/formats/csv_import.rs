@@ -27,8 +27,10 @@
 //!   Columns are referred to by header name (a string) or by 0-based index
 //!   (a number); names need a header.
 //! - `comment`: optional: lines starting with this ASCII character are skipped.
-//! - `time`: the time column and its unit: `seconds`, `milliseconds`, or
-//!   `frame` (a frame index, with `rate_hz`).
+//! - `time`: the time column and its unit: `seconds`, `milliseconds`,
+//!   `microseconds`, `nanoseconds`, `datetime` (text: `2026-12-21T14:03:05.120Z`,
+//!   `2026-12-21 14:03:05.120`, or a time of day `14:03:05.120`), or `frame`
+//!   (a frame index, with `rate_hz`).
 //! - `columns`: per channel, where its values come from and a linear
 //!   transform `raw = scale * cell + offset` (defaults 1 and 0), e.g. scale
 //!   -1, offset 4095 for a 12-bit pressure sensor that reads high without
@@ -170,8 +172,43 @@ pub enum TimeUnit {
     /// Milliseconds.
     #[serde(alias = "ms")]
     Milliseconds,
+    /// Microseconds (a driver's clock).
+    #[serde(alias = "us")]
+    Microseconds,
+    /// Nanoseconds (`time.monotonic_ns()`, a ROS header stamp).
+    #[serde(alias = "ns")]
+    Nanoseconds,
+    /// A date and time as text, as spreadsheets and vendors' exports write
+    /// it: RFC 3339 / ISO 8601 with an offset (`2026-12-21T14:03:05.120Z`,
+    /// `...+01:00`), a date and time without one (`2026-12-21 14:03:05.120`,
+    /// `T` or a space between), or a time of day alone (`14:03:05.120`; a
+    /// time more than 12 h before the previous row's is the next day's).
+    #[serde(alias = "iso8601", alias = "clock")]
+    Datetime,
     /// A frame index at `rate_hz`.
     Frame,
+}
+
+/// A time cell of unit [`TimeUnit::Datetime`] in nanoseconds: since the
+/// Unix epoch for a date and time (one without an offset is taken as UTC:
+/// only differences matter), since midnight for a time of day (`true`).
+fn parse_datetime(text: &str) -> std::result::Result<(i128, bool), String> {
+    let t = text.trim();
+    if let Ok(ts) = t.parse::<jiff::Timestamp>() {
+        return Ok((ts.as_nanosecond(), false));
+    }
+    if let Ok(dt) = t.parse::<jiff::civil::DateTime>() {
+        if let Ok(ts) = jiff::tz::TimeZone::UTC.to_timestamp(dt) {
+            return Ok((ts.as_nanosecond(), false));
+        }
+    }
+    if let Ok(tod) = t.parse::<jiff::civil::Time>() {
+        return Ok((tod.duration_since(jiff::civil::Time::midnight()).as_nanos(), true));
+    }
+    Err(format!(
+        "{t:?} is not a date and time (e.g. 2026-12-21T14:03:05.120Z, 2026-12-21 14:03:05.120) nor a time of day \
+         (14:03:05.120)"
+    ))
 }
 
 /// The time column.
@@ -623,15 +660,25 @@ pub fn read_csv_with<R: Read>(
     // Times are made relative in the file's own unit first, then divided, so
     // that 110 ms after 100 ms is exactly 0.01 s.
     let time_div = match mapping.time.unit {
-        TimeUnit::Seconds => 1.0,
+        TimeUnit::Seconds | TimeUnit::Datetime => 1.0,
         TimeUnit::Milliseconds => 1000.0,
+        TimeUnit::Microseconds => 1e6,
+        TimeUnit::Nanoseconds => 1e9,
         TimeUnit::Frame => mapping.time.rate_hz.unwrap_or(1.0),
     };
+    // Date-and-time cells: the first row's instant, and for times of day
+    // the whole days passed (a recording running over midnight).
+    let mut dt0: Option<i128> = None;
+    let mut days: i128 = 0;
+    let mut prev_dt: Option<i128> = None;
+    const DAY_NS: i128 = 86_400_000_000_000;
     let rest = rest_frame(profile);
     let n = profile.channel_count();
     let mut timestamps: Vec<f64> = Vec::new();
     let mut data: Vec<f64> = Vec::new();
     let mut t0: Option<f64> = None;
+    // The first row's time when it is an integer.
+    let mut int0: Option<i128> = None;
     // The CSV line of each frame, kept only to place interpolation warnings.
     let mut lines: Vec<u64> = Vec::new();
     let mut record = csv::StringRecord::new();
@@ -660,9 +707,42 @@ pub fn read_csv_with<R: Read>(
                 reason,
             })
         };
-        let t = cell(time_index, &time_label, false)?;
-        let base = *t0.get_or_insert(t);
-        let rel = (t - base) / time_div;
+        let rel = if mapping.time.unit == TimeUnit::Datetime {
+            let text = record.get(time_index).unwrap_or("");
+            let (mut ns, time_of_day) = parse_datetime(text).map_err(|reason| CsvImportError::Cell {
+                file: file.to_string(),
+                line,
+                column: time_label.clone(),
+                reason,
+            })?;
+            if time_of_day {
+                if prev_dt.is_some_and(|p| ns + days * DAY_NS < p - DAY_NS / 2) {
+                    days += 1;
+                }
+                ns += days * DAY_NS;
+            }
+            prev_dt = Some(ns);
+            let base = *dt0.get_or_insert(ns);
+            // In nanoseconds, exact, before the one division.
+            (ns - base) as f64 / 1e9
+        } else {
+            // Integer clocks (nanoseconds since 1970 are 19 digits, past an
+            // f64's 16) are made relative exactly, in integers.
+            let int = record.get(time_index).and_then(|c| c.trim().parse::<i128>().ok());
+            match (int, int0) {
+                (Some(i), Some(b)) => (i - b) as f64 / time_div,
+                (Some(i), None) if t0.is_none() => {
+                    int0 = Some(i);
+                    t0 = Some(i as f64);
+                    0.0
+                }
+                _ => {
+                    let t = cell(time_index, &time_label, false)?;
+                    let base = *t0.get_or_insert(t);
+                    (t - base) / time_div
+                }
+            }
+        };
         if !rel.is_finite() {
             return Err(CsvImportError::Cell {
                 file: file.to_string(),
@@ -1016,6 +1096,38 @@ mod tests {
         );
         let e = m.check(&p).err().map(|e| e.to_string()).unwrap_or_default();
         assert!(e.contains("is in deg but channel \"index_mpj\" reads counts"), "{e}");
+    }
+
+    #[test]
+    fn times_in_any_unit_and_as_dates_and_times_of_day() {
+        let read = |unit: &str, rows: &str| {
+            let m = mapping(&format!(
+                r#"{{"profile": "cyberglove18_tactile16", "header": false, "time": {{"column": 0, "unit": "{unit}"}},
+                "columns": [{{"column": 1, "channel": "index_mpj"}}]}}"#
+            ));
+            read_csv_str("x.csv", rows, &m, &profile())
+        };
+        let ts = |unit: &str, rows: &str| -> Vec<String> {
+            let r = read(unit, rows).unwrap_or_else(|e| panic!("{unit}: {e}"));
+            r.timestamps.iter().map(|t| format!("{t:.4}")).collect()
+        };
+        assert_eq!(ts("us", "1000000,0\n1016667,1\n"), ["0.0000", "0.0167"]);
+        assert_eq!(ts("nanoseconds", "1734790985000000000,0\n1734790985010000000,1\n"), ["0.0000", "0.0100"]);
+        // Exactly: 19-digit clocks are made relative in integers.
+        let r = read("ns", "1734790985000000000,0\n1734790985010000001,1\n").unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(r.timestamps, vec![0.0, 0.010000001]);
+        // RFC 3339 with offsets, one row an hour ahead in its own zone.
+        assert_eq!(
+            ts("datetime", "2026-12-21T14:03:05.120Z,0\n2026-12-21T15:03:05.130+01:00,1\n"),
+            ["0.0000", "0.0100"]
+        );
+        // A spreadsheet's date and time without an offset, with a space.
+        assert_eq!(ts("iso8601", "2026-12-21 14:03:05.120,0\n2026-12-21 14:03:05.140,1\n"), ["0.0000", "0.0200"]);
+        // Times of day over midnight.
+        assert_eq!(ts("clock", "23:59:59.990,0\n00:00:00.000,1\n00:00:00.010,2\n"), ["0.0000", "0.0100", "0.0200"]);
+        // A cell that is no time names the file, line and column.
+        let e = read("datetime", "14:03:05.120,0\nsoon,1\n").err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(e.starts_with("x.csv:2") && e.contains("\"soon\" is not a date and time"), "{e}");
     }
 
     #[test]
