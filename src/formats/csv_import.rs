@@ -27,6 +27,8 @@
 //!   Columns are referred to by header name (a string) or by 0-based index
 //!   (a number); names need a header.
 //! - `comment`: optional: lines starting with this ASCII character are skipped.
+//! - `decimal`: optional: `","` for numbers written `12,5` (a spreadsheet in a
+//!   German or French locale, with `";"` as the delimiter); default `"."`.
 //! - `time`: the time column and its unit: `seconds`, `milliseconds`,
 //!   `microseconds`, `nanoseconds`, `datetime` (text: `2026-12-21T14:03:05.120Z`,
 //!   `2026-12-21 14:03:05.120`, or a time of day `14:03:05.120`), or `frame`
@@ -308,6 +310,11 @@ pub struct CsvMapping {
     /// Lines starting with this ASCII character are skipped.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub comment: Option<String>,
+    /// The decimal separator of numbers: `"."` (the default) or `","`, as a
+    /// spreadsheet in a German or French locale writes them (with `;`
+    /// between fields).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub decimal: Option<String>,
     /// The time column.
     pub time: TimeColumn,
     /// The channel columns.
@@ -365,6 +372,14 @@ impl CsvMapping {
         ascii_char(&self.delimiter, "delimiter")?;
         if let Some(c) = &self.comment {
             ascii_char(c, "comment")?;
+        }
+        match self.decimal.as_deref() {
+            None | Some(".") => {}
+            Some(",") if self.delimiter == "," => {
+                return Err("\"decimal\" is \",\" and so is \"delimiter\": give the field delimiter, e.g. \";\"".into())
+            }
+            Some(",") => {}
+            Some(d) => return Err(format!("\"decimal\" must be \".\" or \",\", got {d:?}")),
         }
         if self.columns.is_empty() {
             return Err("the mapping feeds no channel (\"columns\" is empty)".into());
@@ -674,6 +689,7 @@ pub fn read_csv_with<R: Read>(
     const DAY_NS: i128 = 86_400_000_000_000;
     let rest = rest_frame(profile);
     let n = profile.channel_count();
+    let comma_decimal = mapping.decimal.as_deref() == Some(",");
     let mut timestamps: Vec<f64> = Vec::new();
     let mut data: Vec<f64> = Vec::new();
     let mut t0: Option<f64> = None;
@@ -700,7 +716,9 @@ pub fn read_csv_with<R: Read>(
                 column: label.to_string(),
                 reason: format!("missing: the row has {} fields", record.len()),
             })?;
-            parse_cell(text, allow_non_finite).map_err(|reason| CsvImportError::Cell {
+            let text: std::borrow::Cow<'_, str> =
+                if comma_decimal { text.replace(',', ".").into() } else { text.into() };
+            parse_cell(&text, allow_non_finite).map_err(|reason| CsvImportError::Cell {
                 file: file.to_string(),
                 line,
                 column: label.to_string(),
@@ -1096,6 +1114,30 @@ mod tests {
         );
         let e = m.check(&p).err().map(|e| e.to_string()).unwrap_or_default();
         assert!(e.contains("is in deg but channel \"index_mpj\" reads counts"), "{e}");
+    }
+
+    #[test]
+    fn decimal_commas_are_read_where_the_mapping_says_so() {
+        let json = |decimal: &str, delimiter: &str| {
+            format!(
+                r#"{{"profile": "cyberglove18_tactile16", "delimiter": "{delimiter}", "decimal": "{decimal}",
+                "time": {{"column": "t", "unit": "s"}}, "columns": [{{"column": "a", "channel": "index_mpj"}}]}}"#
+            )
+        };
+        let m = mapping(&json(",", ";"));
+        let r = read_csv_str("x.csv", "t;a\n0,00;12,5\n0,01;-3,25\n", &m, &profile()).unwrap_or_else(|e| panic!("{e}"));
+        let im = profile().index_of("index_mpj").unwrap_or(0);
+        assert_eq!(r.timestamps, vec![0.0, 0.01]);
+        assert_eq!((r.raw.get(0, im), r.raw.get(1, im)), (Some(12.5), Some(-3.25)));
+        // Without it, a comma is no number, and the error says where.
+        let plain = mapping(&json(".", ";"));
+        let e = read_csv_str("x.csv", "t;a\n0;12,5\n", &plain, &profile()).err().map(|e| e.to_string());
+        assert!(e.as_deref().is_some_and(|e| e.contains("x.csv:2") && e.contains("\"12,5\" is not a number")), "{e:?}");
+        // A comma cannot be both.
+        for bad in [json(",", ","), json(";", ";")] {
+            let e = CsvMapping::from_json_str("m.json", &bad).and_then(|m| m.check(&profile()).map(|_| m));
+            assert!(e.is_err(), "{bad}");
+        }
     }
 
     #[test]
