@@ -718,11 +718,19 @@ pub fn read_csv_with<R: Read>(
             })?;
             let text: std::borrow::Cow<'_, str> =
                 if comma_decimal { text.replace(',', ".").into() } else { text.into() };
-            parse_cell(&text, allow_non_finite).map_err(|reason| CsvImportError::Cell {
-                file: file.to_string(),
-                line,
-                column: label.to_string(),
-                reason,
+            parse_cell(&text, allow_non_finite).map_err(|reason| {
+                // `12,5`: most likely a spreadsheet's decimal comma.
+                let hint = !comma_decimal && text.contains(',') && text.replace(',', ".").parse::<f64>().is_ok();
+                CsvImportError::Cell {
+                    file: file.to_string(),
+                    line,
+                    column: label.to_string(),
+                    reason: if hint {
+                        format!("{reason} (a decimal comma? the mapping's \"decimal\": \",\" reads it)")
+                    } else {
+                        reason
+                    },
+                }
             })
         };
         let rel = if mapping.time.unit == TimeUnit::Datetime {
@@ -1132,7 +1140,12 @@ mod tests {
         // Without it, a comma is no number, and the error says where.
         let plain = mapping(&json(".", ";"));
         let e = read_csv_str("x.csv", "t;a\n0;12,5\n", &plain, &profile()).err().map(|e| e.to_string());
-        assert!(e.as_deref().is_some_and(|e| e.contains("x.csv:2") && e.contains("\"12,5\" is not a number")), "{e:?}");
+        assert!(
+            e.as_deref().is_some_and(|e| e.contains("x.csv:2")
+                && e.contains("\"12,5\" is not a number")
+                && e.contains("\"decimal\": \",\"")),
+            "{e:?}"
+        );
         // A comma cannot be both.
         for bad in [json(",", ","), json(";", ";")] {
             let e = CsvMapping::from_json_str("m.json", &bad).and_then(|m| m.check(&profile()).map(|_| m));
