@@ -27,6 +27,9 @@
 //!   Columns are referred to by header name (a string) or by 0-based index
 //!   (a number); names need a header.
 //! - `comment`: optional: lines starting with this ASCII character are skipped.
+//! - `skip_lines`: optional: lines at the top to skip before the header (a
+//!   logger's preamble); `skip_rows`: rows right after the header to skip
+//!   (a row of units). Line numbers in errors stay the file's own.
 //! - `decimal`: optional: `","` for numbers written `12,5` (a spreadsheet in a
 //!   German or French locale, with `";"` as the delimiter); default `"."`.
 //! - `time`: the time column and its unit: `seconds`, `milliseconds`,
@@ -284,6 +287,10 @@ fn yes() -> bool {
     true
 }
 
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
+
 fn comma() -> String {
     ",".into()
 }
@@ -315,6 +322,13 @@ pub struct CsvMapping {
     /// between fields).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub decimal: Option<String>,
+    /// Lines at the top of the file to skip before the header (or the first
+    /// row): a logger's preamble (device, date, subject).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub skip_lines: usize,
+    /// Rows right after the header to skip: a row of units under the names.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub skip_rows: usize,
     /// The time column.
     pub time: TimeColumn,
     /// The channel columns.
@@ -577,13 +591,15 @@ fn resolve(c: &ColumnRef, headers: Option<&csv::StringRecord>, file: &str) -> Re
     }
 }
 
-fn csv_error(file: &str, e: csv::Error) -> CsvImportError {
-    let line = e.position().map_or(0, |p| p.line());
+/// A CSV reader's error; `skipped` lines were read past before the reader
+/// started, so its line numbers are the file's less that.
+fn csv_error(file: &str, e: csv::Error, skipped: u64) -> CsvImportError {
+    let line = e.position().map_or(0, |p| p.line()) + skipped;
     match e.into_kind() {
         csv::ErrorKind::Io(source) => CsvImportError::Io { file: file.to_string(), source },
         csv::ErrorKind::Utf8 { pos, err } => CsvImportError::Row {
             file: file.to_string(),
-            line: pos.map_or(line, |p| p.line()),
+            line: pos.map_or(line, |p| p.line() + skipped),
             reason: format!("field {} is not valid UTF-8", err.field() + 1),
         },
         other => CsvImportError::Row { file: file.to_string(), line, reason: format!("{other:?}") },
@@ -643,8 +659,30 @@ pub fn read_csv_with<R: Read>(
     if let Some(c) = &mapping.comment {
         builder.comment(ascii_char(c, "comment").ok());
     }
+    // The preamble is skipped as lines, before the CSV reader sees anything
+    // (its lines need not have the file's fields or quoting).
+    let mut reader = std::io::BufReader::new(reader);
+    let skipped = mapping.skip_lines as u64;
+    let mut discard = Vec::new();
+    for k in 0..mapping.skip_lines {
+        discard.clear();
+        let n = std::io::BufRead::read_until(&mut reader, b'\n', &mut discard)
+            .map_err(|source| CsvImportError::Io { file: file.to_string(), source })?;
+        if n == 0 {
+            return Err(CsvImportError::Row {
+                file: file.to_string(),
+                line: k as u64 + 1,
+                reason: format!(
+                    "the file ends within the {} lines the mapping skips (\"skip_lines\")",
+                    mapping.skip_lines
+                ),
+            });
+        }
+    }
     let mut rdr = builder.from_reader(reader);
-    let headers = if mapping.header { Some(rdr.headers().map_err(|e| csv_error(file, e))?.clone()) } else { None };
+    let headers =
+        if mapping.header { Some(rdr.headers().map_err(|e| csv_error(file, e, skipped))?.clone()) } else { None };
+    let mut rows_to_skip = mapping.skip_rows;
     let h = headers.as_ref();
     let time_index = resolve(&mapping.time.column, h, file)?;
     let time_label = column_label(&mapping.time.column, h);
@@ -702,11 +740,15 @@ pub fn read_csv_with<R: Read>(
         match rdr.read_record(&mut record) {
             Ok(true) => {}
             Ok(false) => break,
-            Err(e) => return Err(csv_error(file, e)),
+            Err(e) => return Err(csv_error(file, e, skipped)),
         }
-        let line = record.position().map_or(0, |p| p.line());
+        let line = record.position().map_or(0, |p| p.line()) + skipped;
         // A line with nothing on it is not a frame.
         if record.iter().all(str::is_empty) {
+            continue;
+        }
+        if rows_to_skip > 0 {
+            rows_to_skip -= 1;
             continue;
         }
         let cell = |index: usize, label: &str, allow_non_finite: bool| -> Result<f64> {
@@ -1122,6 +1164,32 @@ mod tests {
         );
         let e = m.check(&p).err().map(|e| e.to_string()).unwrap_or_default();
         assert!(e.contains("is in deg but channel \"index_mpj\" reads counts"), "{e}");
+    }
+
+    #[test]
+    fn a_preamble_and_a_units_row_are_skipped_and_lines_stay_the_files() {
+        let m = mapping(
+            r#"{"profile": "cyberglove18_tactile16", "skip_lines": 2, "skip_rows": 1,
+            "time": {"column": "t", "unit": "ms"}, "columns": [{"column": "a", "channel": "index_mpj"}]}"#,
+        );
+        let text = "Device: glove, serial 42\nDate: 2026-12-21\nt,a\nms,deg\n100,1\n110,2\n";
+        let r = read_csv_str("x.csv", text, &m, &profile()).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(r.timestamps, vec![0.0, 0.01]);
+        // Line 6 of the file is the one named.
+        let bad = "Device: glove, serial 42\nDate: 2026-12-21\nt,a\nms,deg\n100,1\n110,x\n";
+        let e = read_csv_str("x.csv", bad, &m, &profile()).err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(e.starts_with("x.csv:6: column a"), "{e}");
+        // A file shorter than its preamble says so.
+        let e =
+            read_csv_str("x.csv", "Device: glove\n", &m, &profile()).err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(e.contains("skip_lines"), "{e}");
+        // Without skip_rows the units row is no number.
+        let m0 = mapping(
+            r#"{"profile": "cyberglove18_tactile16", "skip_lines": 2,
+            "time": {"column": "t", "unit": "ms"}, "columns": [{"column": "a", "channel": "index_mpj"}]}"#,
+        );
+        let e = read_csv_str("x.csv", text, &m0, &profile()).err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(e.starts_with("x.csv:4: column t"), "{e}");
     }
 
     #[test]
