@@ -571,16 +571,19 @@ fn column_label(c: &ColumnRef, headers: Option<&csv::StringRecord>) -> String {
     }
 }
 
-fn resolve(c: &ColumnRef, headers: Option<&csv::StringRecord>, file: &str) -> Result<usize> {
+/// The column a mapping's reference names; the header is the file's line
+/// `header_line`.
+fn resolve(c: &ColumnRef, headers: Option<&csv::StringRecord>, file: &str, header_line: u64) -> Result<usize> {
     match (c, headers) {
         (ColumnRef::Index(i), _) => Ok(*i),
         (ColumnRef::Name(n), Some(h)) => h.iter().position(|x| x.trim() == n).ok_or_else(|| CsvImportError::Cell {
             file: file.to_string(),
-            line: 1,
+            line: header_line,
             column: n.clone(),
             reason: format!(
-                "missing: the header has no such column (it has: {})",
-                h.iter().map(|x| format!("{:?}", x.trim())).collect::<Vec<_>>().join(", ")
+                "missing: the header has no such column (it has: {}){}",
+                h.iter().map(|x| format!("{:?}", x.trim())).collect::<Vec<_>>().join(", "),
+                missing_column_hint(n, h)
             ),
         }),
         (ColumnRef::Name(n), None) => Err(CsvImportError::Row {
@@ -589,6 +592,30 @@ fn resolve(c: &ColumnRef, headers: Option<&csv::StringRecord>, file: &str) -> Re
             reason: format!("column {n:?} is named but the mapping says there is no header"),
         }),
     }
+}
+
+/// Why a named column may be missing, when the header suggests it: a
+/// name differing only in case, or a header that is one field holding
+/// another delimiter.
+fn missing_column_hint(name: &str, h: &csv::StringRecord) -> String {
+    if let Some(x) = h.iter().find(|x| x.trim().eq_ignore_ascii_case(name)) {
+        return format!("; names are matched exactly: {:?}?", x.trim());
+    }
+    if h.len() == 1 {
+        let field = h.get(0).unwrap_or("");
+        let named = |d: char| match d {
+            '\t' => "\"\\t\"".to_string(),
+            d => format!("{:?}", d.to_string()),
+        };
+        if let Some(d) = [';', '\t', ',', '|'].into_iter().find(|&d| field.contains(d)) {
+            return format!(
+                "; the header is one field with {} in it: is the mapping's \"delimiter\" {}?",
+                named(d),
+                named(d)
+            );
+        }
+    }
+    String::new()
 }
 
 /// A CSV reader's error; `skipped` lines were read past before the reader
@@ -684,7 +711,8 @@ pub fn read_csv_with<R: Read>(
         if mapping.header { Some(rdr.headers().map_err(|e| csv_error(file, e, skipped))?.clone()) } else { None };
     let mut rows_to_skip = mapping.skip_rows;
     let h = headers.as_ref();
-    let time_index = resolve(&mapping.time.column, h, file)?;
+    let header_line = skipped + 1;
+    let time_index = resolve(&mapping.time.column, h, file, header_line)?;
     let time_label = column_label(&mapping.time.column, h);
     let mut cols = Vec::with_capacity(mapping.columns.len());
     for c in &mapping.columns {
@@ -694,7 +722,7 @@ pub fn read_csv_with<R: Read>(
         let factor = c.unit.and_then(|u| u.factor_to(raw_unit)).unwrap_or(1.0);
         let mut terms = Vec::new();
         if let Some(col) = &c.column {
-            terms.push((resolve(col, h, file)?, column_label(col, h), 1.0));
+            terms.push((resolve(col, h, file, header_line)?, column_label(col, h), 1.0));
         }
         for (key, &w) in c.columns.iter().flatten() {
             let by_name = h.and_then(|h| h.iter().position(|x| x.trim() == key));
@@ -704,7 +732,7 @@ pub fn read_csv_with<R: Read>(
                 (None, None) => ColumnRef::Name(key.clone()),
             };
             let label = if by_name.is_some() { key.clone() } else { column_label(&col, h) };
-            terms.push((resolve(&col, h, file)?, label, w));
+            terms.push((resolve(&col, h, file, header_line)?, label, w));
         }
         let label =
             if c.column.is_some() { terms.first().map_or_else(String::new, |t| t.1.clone()) } else { c.source_label() };
@@ -1183,6 +1211,17 @@ mod tests {
         let e =
             read_csv_str("x.csv", "Device: glove\n", &m, &profile()).err().map(|e| e.to_string()).unwrap_or_default();
         assert!(e.contains("skip_lines"), "{e}");
+        // A name is looked up in the file's header line, exactly.
+        let mc = mapping(
+            r#"{"profile": "cyberglove18_tactile16", "skip_lines": 2, "skip_rows": 1,
+            "time": {"column": "T", "unit": "ms"}, "columns": [{"column": "a", "channel": "index_mpj"}]}"#,
+        );
+        let e = read_csv_str("x.csv", text, &mc, &profile()).err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(e.starts_with("x.csv:3: column T") && e.contains("matched exactly: \"t\"?"), "{e}");
+        // Another delimiter: the header is one field.
+        let semi = text.replace(',', ";");
+        let e = read_csv_str("x.csv", &semi, &m, &profile()).err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(e.contains("is the mapping's \"delimiter\" \";\"?"), "{e}");
         // Without skip_rows the units row is no number.
         let m0 = mapping(
             r#"{"profile": "cyberglove18_tactile16", "skip_lines": 2,
