@@ -117,9 +117,7 @@ pub fn run(a: &AdaptArgs) -> Result<()> {
     if a.name == a.models {
         bail!("--name {:?} is the model set being adapted: give the adapted set another name", a.name);
     }
-    if !(a.tau.is_finite() && a.tau >= 0.0) {
-        bail!("--tau {}: must be a finite number >= 0", a.tau);
-    }
+    super::checks::non_negative("--tau", a.tau)?;
     if let Some(c) = a.confidence {
         super::checks::finite("--confidence", c)?;
     }

@@ -29,6 +29,14 @@ pub fn finite(flag: &str, v: f64) -> Result<()> {
     Ok(())
 }
 
+/// A number that must be finite and not negative.
+pub fn non_negative(flag: &str, v: f64) -> Result<()> {
+    if !(v.is_finite() && v >= 0.0) {
+        bail!("{flag} {v}: must be a finite number >= 0");
+    }
+    Ok(())
+}
+
 /// A number that must be finite and above zero.
 pub fn positive(flag: &str, v: f64) -> Result<()> {
     if !(v.is_finite() && v > 0.0) {

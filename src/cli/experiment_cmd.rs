@@ -104,10 +104,7 @@ fn adaptation(a: &ExperimentArgs) -> Result<()> {
         cfg.targets = (0..cfg.corpus.users).collect();
     }
     if let Some(t) = a.tau {
-        super::checks::finite("--tau", t)?;
-        if t < 0.0 {
-            bail!("--tau must not be negative (got {t})");
-        }
+        super::checks::non_negative("--tau", t)?;
         cfg.tau = t;
     }
     if let Some(n) = a.test_demos {

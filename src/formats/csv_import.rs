@@ -287,6 +287,75 @@ fn yes() -> bool {
     true
 }
 
+/// A time column read row by row into seconds from the first row.
+struct RowClock {
+    unit: TimeUnit,
+    /// Units per second for numeric cells.
+    div: f64,
+    /// The first row's number, and its integer when it was one.
+    first: Option<f64>,
+    first_int: Option<i128>,
+    /// Date-and-time cells: the first row's instant in nanoseconds, the
+    /// previous row's, and the days a time of day has run over midnight.
+    first_ns: Option<i128>,
+    prev_ns: Option<i128>,
+    days: i128,
+}
+
+impl RowClock {
+    const DAY_NS: i128 = 86_400_000_000_000;
+
+    fn new(time: &TimeColumn) -> Self {
+        let div = match time.unit {
+            TimeUnit::Seconds | TimeUnit::Datetime => 1.0,
+            TimeUnit::Milliseconds => 1000.0,
+            TimeUnit::Microseconds => 1e6,
+            TimeUnit::Nanoseconds => 1e9,
+            TimeUnit::Frame => time.rate_hz.unwrap_or(1.0),
+        };
+        Self { unit: time.unit, div, first: None, first_int: None, first_ns: None, prev_ns: None, days: 0 }
+    }
+
+    /// Seconds of the row whose time cell is `text`; `number` reads the cell
+    /// as a number (with the mapping's decimal separator and its errors),
+    /// `err` names a date-and-time cell that is none.
+    fn seconds(
+        &mut self,
+        text: &str,
+        number: impl FnOnce() -> Result<f64>,
+        err: impl FnOnce(String) -> CsvImportError,
+    ) -> Result<f64> {
+        if self.unit == TimeUnit::Datetime {
+            let (mut ns, time_of_day) = parse_datetime(text).map_err(err)?;
+            if time_of_day {
+                if self.prev_ns.is_some_and(|p| ns + self.days * Self::DAY_NS < p - Self::DAY_NS / 2) {
+                    self.days += 1;
+                }
+                ns += self.days * Self::DAY_NS;
+            }
+            self.prev_ns = Some(ns);
+            let base = *self.first_ns.get_or_insert(ns);
+            // In nanoseconds, exact, before the one division.
+            return Ok((ns - base) as f64 / 1e9);
+        }
+        // Integer clocks (nanoseconds since 1970 are 19 digits, past an
+        // f64's 16) are made relative exactly, in integers.
+        match (text.trim().parse::<i128>().ok(), self.first_int) {
+            (Some(i), Some(b)) => Ok((i - b) as f64 / self.div),
+            (Some(i), None) if self.first.is_none() => {
+                self.first_int = Some(i);
+                self.first = Some(i as f64);
+                Ok(0.0)
+            }
+            _ => {
+                let t = number()?;
+                let base = *self.first.get_or_insert(t);
+                Ok((t - base) / self.div)
+            }
+        }
+    }
+}
+
 fn is_zero(n: &usize) -> bool {
     *n == 0
 }
@@ -740,27 +809,12 @@ pub fn read_csv_with<R: Read>(
     }
     // Times are made relative in the file's own unit first, then divided, so
     // that 110 ms after 100 ms is exactly 0.01 s.
-    let time_div = match mapping.time.unit {
-        TimeUnit::Seconds | TimeUnit::Datetime => 1.0,
-        TimeUnit::Milliseconds => 1000.0,
-        TimeUnit::Microseconds => 1e6,
-        TimeUnit::Nanoseconds => 1e9,
-        TimeUnit::Frame => mapping.time.rate_hz.unwrap_or(1.0),
-    };
-    // Date-and-time cells: the first row's instant, and for times of day
-    // the whole days passed (a recording running over midnight).
-    let mut dt0: Option<i128> = None;
-    let mut days: i128 = 0;
-    let mut prev_dt: Option<i128> = None;
-    const DAY_NS: i128 = 86_400_000_000_000;
+    let mut clock = RowClock::new(&mapping.time);
     let rest = rest_frame(profile);
     let n = profile.channel_count();
     let comma_decimal = mapping.decimal.as_deref() == Some(",");
     let mut timestamps: Vec<f64> = Vec::new();
     let mut data: Vec<f64> = Vec::new();
-    let mut t0: Option<f64> = None;
-    // The first row's time when it is an integer.
-    let mut int0: Option<i128> = None;
     // The CSV line of each frame, kept only to place interpolation warnings.
     let mut lines: Vec<u64> = Vec::new();
     let mut record = csv::StringRecord::new();
@@ -803,42 +857,11 @@ pub fn read_csv_with<R: Read>(
                 }
             })
         };
-        let rel = if mapping.time.unit == TimeUnit::Datetime {
-            let text = record.get(time_index).unwrap_or("");
-            let (mut ns, time_of_day) = parse_datetime(text).map_err(|reason| CsvImportError::Cell {
-                file: file.to_string(),
-                line,
-                column: time_label.clone(),
-                reason,
-            })?;
-            if time_of_day {
-                if prev_dt.is_some_and(|p| ns + days * DAY_NS < p - DAY_NS / 2) {
-                    days += 1;
-                }
-                ns += days * DAY_NS;
-            }
-            prev_dt = Some(ns);
-            let base = *dt0.get_or_insert(ns);
-            // In nanoseconds, exact, before the one division.
-            (ns - base) as f64 / 1e9
-        } else {
-            // Integer clocks (nanoseconds since 1970 are 19 digits, past an
-            // f64's 16) are made relative exactly, in integers.
-            let int = record.get(time_index).and_then(|c| c.trim().parse::<i128>().ok());
-            match (int, int0) {
-                (Some(i), Some(b)) => (i - b) as f64 / time_div,
-                (Some(i), None) if t0.is_none() => {
-                    int0 = Some(i);
-                    t0 = Some(i as f64);
-                    0.0
-                }
-                _ => {
-                    let t = cell(time_index, &time_label, false)?;
-                    let base = *t0.get_or_insert(t);
-                    (t - base) / time_div
-                }
-            }
-        };
+        let rel = clock.seconds(
+            record.get(time_index).unwrap_or(""),
+            || cell(time_index, &time_label, false),
+            |reason| CsvImportError::Cell { file: file.to_string(), line, column: time_label.clone(), reason },
+        )?;
         if !rel.is_finite() {
             return Err(CsvImportError::Cell {
                 file: file.to_string(),

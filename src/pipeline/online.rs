@@ -273,14 +273,7 @@ impl OnlineRecognizer<'_> {
             self.decoded += 1;
             self.frames += 1;
         }
-        let ready = self.decoder.take_ready();
-        Ok(self.observed(&ready))
-    }
-
-    /// Final segments on the observed frames (those inside a pause only
-    /// dropped).
-    fn observed(&self, segs: &[Segment]) -> Vec<Segment> {
-        segs.iter().filter_map(|s| observed_span(s, &self.at)).collect()
+        Ok(observed(&self.decoder.take_ready(), &self.at))
     }
 
     /// Frames decoded so far.
@@ -303,8 +296,13 @@ impl OnlineRecognizer<'_> {
         };
         let mut out = self.decode(rest)?;
         let (segs, _) = self.decoder.finish().context("ending the recognition")?;
-        // The decoder is spent: map with the positions directly.
-        out.extend(segs.iter().filter_map(|s| observed_span(s, &self.at)));
+        out.extend(observed(&segs, &self.at));
         Ok(out)
     }
+}
+
+/// Final segments on the observed frames, whose positions among the
+/// decoder's frames `at` holds (a segment inside a pause only is dropped).
+fn observed(segs: &[Segment], at: &[usize]) -> Vec<Segment> {
+    segs.iter().filter_map(|s| observed_span(s, at)).collect()
 }
