@@ -287,9 +287,26 @@ fn tiers_round_trip_through_the_cli() {
         got.iter().map(|x| (x.start, x.end)).collect::<Vec<_>>(),
         truth.iter().map(|x| (x.start, x.end)).collect::<Vec<_>>()
     );
-    // Labels that run past a shorter demonstration's frames are refused.
-    let other =
-        session.demonstrations.iter().find(|o| o.frame_count() < d.frame_count()).expect("a shorter demonstration");
-    let r = grasplab(&["import", "tiers", "--session", &s(&dir), "--demo", &other.id, &s(&lab)]);
-    assert!(!r.ok && r.stderr.contains("ends at frame"), "{}", r.stderr);
+    // A tier running past a demonstration's last frame (an annotation of
+    // the video, the glove stream stopped first) is cut there, with a note.
+    let last_start = |segs: &[grasplab::model::Segment]| {
+        segs.iter().filter(|x| x.label != "SIL" && x.label != "GARBAGE").map(|x| x.start).max().unwrap_or(0)
+    };
+    let tail = session
+        .demonstrations
+        .iter()
+        .find(|o| o.frame_count() < d.frame_count() && o.frame_count() > last_start(&truth) + 1)
+        .expect("a demonstration a little shorter");
+    let r = grasplab(&["import", "tiers", "--session", &s(&dir), "--demo", &tail.id, &s(&lab)]);
+    assert!(r.ok && r.stderr.contains("past the recording's last frame") && r.stderr.contains("r.lab"), "{}", r.stderr);
+    // One in which a grasp starts after the last frame is refused.
+    let text = std::fs::read_to_string(&lab).expect("reads the label file");
+    let end: u64 =
+        text.lines().last().and_then(|l| l.split_whitespace().nth(1)).and_then(|t| t.parse().ok()).expect("an end");
+    let grasp = truth.iter().find(|x| x.label != "SIL" && x.label != "GARBAGE").expect("a grasp");
+    let after = tmp.path().join("after.lab");
+    std::fs::write(&after, format!("{text}{} {} {}\n", end + 5_000_000, end + 15_000_000, grasp.label))
+        .expect("writes");
+    let r = grasplab(&["import", "tiers", "--session", &s(&dir), "--demo", &d.id, &s(&after)]);
+    assert!(!r.ok && r.stderr.contains("another recording") && r.stderr.contains("after.lab"), "{}", r.stderr);
 }

@@ -23,7 +23,7 @@ use crate::ingest::csv::{
     Manifest, ReadObserver, SplitJoin, DEFAULT_JOIN_GAP_MS,
 };
 use crate::ingest::htk_export;
-use crate::ingest::tiers::{check_reference, format_of, read_tier_file, write_demo_tiers, TierChoice, TierFormat};
+use crate::ingest::tiers::{fit_reference, format_of, read_tier_file, write_demo_tiers, TierChoice, TierFormat};
 use anyhow::{anyhow, bail, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use std::path::{Path, PathBuf};
@@ -571,17 +571,20 @@ pub fn import_tiers(a: &ImportTiersArgs) -> Result<()> {
         } else {
             tiers.into_iter().find(|t| t.name == a.tier)
         };
-        let segments = found.map(|t| t.segments).ok_or_else(|| {
+        let found = found.ok_or_else(|| {
             anyhow!(
                 "{file}: no tier {:?} (it has: {})",
                 a.tier,
                 if names.is_empty() { "none".into() } else { names.join(", ") }
             )
         })?;
-        if segments.is_empty() {
+        if found.segments.is_empty() {
             bail!("{file}: tier {:?} has no labelled segment", a.tier);
         }
-        check_reference(&session, d, &segments, &file)?;
+        let (segments, notes) = fit_reference(&session, d, &found, &file)?;
+        for note in notes {
+            eprintln!("note: {note}");
+        }
         segments
     };
     let n = segments.len();

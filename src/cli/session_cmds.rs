@@ -711,7 +711,7 @@ fn references_for(
     choice: &str,
     tier: &str,
 ) -> Result<Vec<Option<Vec<crate::model::Segment>>>> {
-    use crate::ingest::tiers::{check_reference, format_of, read_tier_file, TierFormat};
+    use crate::ingest::tiers::{fit_reference, format_of, read_tier_file, TierFormat};
     match choice {
         "reference" => return Ok(demos.iter().map(|d| pipeline::aligned_segments(d).map(<[_]>::to_vec)).collect()),
         "truth" => {
@@ -754,10 +754,12 @@ fn references_for(
             } else {
                 tiers.into_iter().find(|t| t.name == tier)
             };
-            let segs = found
-                .map(|t| t.segments)
+            let found = found
                 .with_context(|| format!("{}: no tier {tier:?} (it has: {})", file.display(), names.join(", ")))?;
-            check_reference(session, d, &segs, &file.display().to_string())?;
+            let (segs, notes) = fit_reference(session, d, &found, &file.display().to_string())?;
+            for note in notes {
+                eprintln!("note: {note}");
+            }
             Ok(Some(segs))
         })
         .collect()

@@ -263,10 +263,10 @@ pub fn read_eaf_str(name: &str, text: &str, clock: &FrameClock) -> Result<Vec<Ti
             }
         };
         let (t1, t2) = (time(&a.ref1)?, time(&a.ref2)?);
-        let (start, end) = clock
-            .frames_of(t1, t2)
-            .ok_or_else(|| r.at(a.offset, format!("annotation {:?} [{t1} s, {t2} s) covers no frame", a.value)))?;
-        tiers[a.tier].segments.push(Segment::new(a.value, start, end));
+        match clock.frames_of(t1, t2) {
+            Some((start, end)) => tiers[a.tier].segments.push(Segment::new(a.value, start, end)),
+            None => tiers[a.tier].left_out.push(format!("{:?} [{t1} s, {t2} s]", a.value)),
+        }
     }
     for t in &mut tiers {
         t.segments.sort_by_key(|s| s.start);

@@ -253,6 +253,7 @@ pub fn read_textgrid_str(name: &str, text: &str, clock: &FrameClock) -> Result<V
         match class.as_str() {
             "IntervalTier" => {
                 let mut segments = Vec::new();
+                let mut left_out = Vec::new();
                 for _ in 0..m {
                     let a = c.number("an interval's xmin")?;
                     let b = c.number("an interval's xmax")?;
@@ -263,12 +264,12 @@ pub fn read_textgrid_str(name: &str, text: &str, clock: &FrameClock) -> Result<V
                     if label.trim().is_empty() {
                         continue;
                     }
-                    let (s, e) = clock
-                        .frames_of(a, b)
-                        .ok_or_else(|| c.err_prev(format!("interval {label:?} [{a}, {b}] covers no frame")))?;
-                    segments.push(Segment::new(label, s, e));
+                    match clock.frames_of(a, b) {
+                        Some((s, e)) => segments.push(Segment::new(label, s, e)),
+                        None => left_out.push(format!("{label:?} [{a} s, {b} s]")),
+                    }
                 }
-                tiers.push(Tier::new(tier_name, segments));
+                tiers.push(Tier { left_out, ..Tier::new(tier_name, segments) });
             }
             "TextTier" => {
                 for _ in 0..m {

@@ -11,12 +11,17 @@ pub struct Tier {
     pub name: String,
     /// The segments in time order.
     pub segments: Vec<Segment>,
+    /// Labelled intervals of the file that cover no frame of the recording
+    /// (inside one of its gaps, or shorter than half a frame), described for
+    /// a note: an annotation made on video stays valid where the glove
+    /// stream paused, so they are left out rather than refused.
+    pub left_out: Vec<String>,
 }
 
 impl Tier {
     /// A tier from a name and segments.
     pub fn new(name: impl Into<String>, segments: Vec<Segment>) -> Self {
-        Self { name: name.into(), segments }
+        Self { name: name.into(), segments, left_out: Vec::new() }
     }
 }
 

@@ -13,7 +13,7 @@ use crate::formats::eaf::{read_eaf_file, write_eaf_file};
 use crate::formats::htk_label::{read_lab_segments_file, segments_to_labels, write_lab_file};
 use crate::formats::textgrid::{read_textgrid_file, write_textgrid_file};
 use crate::formats::{FrameClock, Tier};
-use crate::model::Segment;
+use crate::model::{ClassRole, Segment};
 
 use super::show;
 
@@ -138,17 +138,70 @@ pub fn read_tier_file(session: &Session, d: &Demonstration, path: &Path, format:
     })
 }
 
-/// Checks segments read from `file` can be demonstration `d`'s reference:
-/// not empty, every label a class of the session, covering its frames.
-pub fn check_reference(session: &Session, d: &Demonstration, segments: &[Segment], file: &str) -> Result<()> {
+/// Checks a tier read from `file` can be demonstration `d`'s reference:
+/// not empty, every label a class of the session, inside its frames; returns
+/// its segments and notes for the user.
+///
+/// A tier may run past the recording's last frame: an annotation tool's tier
+/// ends with the video, and a glove stream often stops a moment earlier (a
+/// driver's pause at the end, a logger stopped first). The tier is cut at the
+/// last frame, and a note says so. A grasp or release that starts after the
+/// last frame is refused: that tier describes something the recording does
+/// not hold (often the file of another one). Intervals the reader left out
+/// (covering no recorded frame: inside a gap) are named in a note too.
+pub fn fit_reference(
+    session: &Session,
+    d: &Demonstration,
+    tier: &Tier,
+    file: &str,
+) -> Result<(Vec<Segment>, Vec<String>)> {
+    let mut segments = tier.segments.clone();
+    let mut notes = Vec::new();
+    if !tier.left_out.is_empty() {
+        notes.push(format!(
+            "{file}: {} interval(s) cover no recorded frame (inside a gap of the recording, or shorter than half \
+             a frame) and are left out: {}",
+            tier.left_out.len(),
+            tier.left_out.join(", ")
+        ));
+    }
     if segments.is_empty() {
         bail!("{file}: the tier has no labelled segment");
     }
     if let Some(s) = segments.iter().find(|s| session.inventory.get(&s.label).is_none()) {
         bail!("{file}: label {:?} (frames {}-{}) is not a class of the session", s.label, s.start, s.end);
     }
-    check_segments(segments, d.frame_count()).map_err(|e| anyhow!("{file}: {e}"))?;
-    Ok(())
+    let frames = d.frame_count();
+    if let Some(last) = frames.checked_sub(1) {
+        let over = segments.last().map_or(0, |s| s.end.saturating_sub(last));
+        if over > 0 {
+            if let Some(s) = segments.iter().find(|s| {
+                s.start > last
+                    && matches!(session.inventory.role_of(&s.label), Some(ClassRole::Grasp | ClassRole::Release))
+            }) {
+                bail!(
+                    "{file}: {} starts at frame {}, after the recording's last frame {last} ({frames} frames): \
+                     is it the file of another recording?",
+                    s.label,
+                    s.start
+                );
+            }
+            let dropped = segments.iter().filter(|s| s.start > last).count();
+            segments.retain(|s| s.start <= last);
+            if let Some(s) = segments.last_mut() {
+                s.end = s.end.min(last);
+            }
+            notes.push(format!(
+                "{file}: the tier runs {over} frame(s) past the recording's last frame {last}; cut there{}",
+                if dropped > 0 { format!(" ({dropped} segment(s) after it dropped)") } else { String::new() }
+            ));
+        }
+    }
+    if segments.is_empty() {
+        bail!("{file}: the tier has no labelled segment inside the recording");
+    }
+    check_segments(&segments, frames).map_err(|e| anyhow!("{file}: {e}"))?;
+    Ok((segments, notes))
 }
 
 /// The tier formats with a name for people and their file extension.

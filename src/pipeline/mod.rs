@@ -655,9 +655,14 @@ pub fn task_grammar(session: &Session, train: &[&Demonstration], spec: &TrainSpe
     let release =
         if trained.releases.is_empty() { "no release model".to_string() } else { trained.releases.join(", ") };
     let note = format!(
-        "recognition network built from the {} trained grasp classes ({}; {release})",
+        "recognition network built from the {} trained grasp classes ({}; {release}){}",
         trained.grasps.len(),
-        trained.grasps.join(", ")
+        trained.grasps.join(", "),
+        if trained.one_grasp_each {
+            "; one grasp per recording, as every training transcription has (`--grammar FILE` for others)"
+        } else {
+            ""
+        }
     );
     Ok((grammar, Some(note)))
 }

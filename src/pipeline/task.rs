@@ -39,6 +39,18 @@ pub struct TrainedClasses {
     /// grasp-then-silence path took the holds of a bend-sensor glove's
     /// per-grasp recordings (grasp starts a median 0.5 s early).
     pub silence_after_grasp: bool,
+    /// Whether every training transcription holds exactly one grasp: the
+    /// recordings are one file per grasp. Only then does the network hold one
+    /// grasp per recording; otherwise it allows any number. Set by
+    /// [`Self::from_transcriptions`] (a flat label list does not know where
+    /// one recording ends). On a bend-sensor glove recorded reach-and-hold,
+    /// one file per grasp, the any-number network let the reach's opening
+    /// hand be taken for a short extra grasp before the real one.
+    pub one_grasp_each: bool,
+    /// Whether garbage directly follows a grasp in a transcription. Without a
+    /// release and with one grasp per recording, only then may garbage follow
+    /// the grasp in the network (otherwise it stands for the next reach).
+    pub garbage_after_grasp: bool,
 }
 
 impl TrainedClasses {
@@ -74,6 +86,10 @@ impl TrainedClasses {
             silence: of(ClassRole::Silence),
             garbage_in_hold,
             silence_after_grasp,
+            one_grasp_each: false,
+            garbage_after_grasp: seq
+                .windows(2)
+                .any(|w| role(w[0]) == Some(ClassRole::Grasp) && role(w[1]) == Some(ClassRole::Garbage)),
         }
     }
 
@@ -85,6 +101,11 @@ impl TrainedClasses {
         let each: Vec<Self> = transcriptions.iter().map(|tr| Self::from_labels(inv, tr)).collect();
         t.garbage_in_hold = each.iter().any(|e| e.garbage_in_hold);
         t.silence_after_grasp = each.iter().any(|e| e.silence_after_grasp);
+        t.garbage_after_grasp = each.iter().any(|e| e.garbage_after_grasp);
+        t.one_grasp_each = !transcriptions.is_empty()
+            && transcriptions
+                .iter()
+                .all(|tr| tr.iter().filter(|l| inv.role_of(l) == Some(ClassRole::Grasp)).count() == 1);
         t
     }
 
@@ -112,8 +133,10 @@ impl TrainedClasses {
     /// followed by optional garbage, a release when the task has one, and
     /// optional garbage or silence. Garbage between a grasp and its release
     /// only when the transcriptions have it there ([`Self::garbage_in_hold`]);
-    /// with every Kamakura class trained and garbage in the hold this is the
-    /// thesis's grammar.
+    /// exactly one grasp when every transcription has one
+    /// ([`Self::one_grasp_each`]); with every Kamakura class trained, garbage
+    /// in the hold and several grasps per recording this is the thesis's
+    /// grammar.
     pub fn grammar(&self) -> Result<String> {
         if self.grasps.is_empty() {
             bail!("no grasp class occurs in the training transcriptions, so there is nothing to recognise");
@@ -130,13 +153,16 @@ impl TrainedClasses {
             format!("({}) ", alt(&self.releases))
         };
         // Garbage in the hold only where the transcriptions have it (and
-        // always after a grasp without a release: the next reach).
-        let hold = if self.garbage_in_hold || self.releases.is_empty() { opt(&self.garbage) } else { String::new() };
+        // after a grasp without a release, as the next reach, where there is
+        // a next grasp or the transcriptions have garbage there).
+        let reach_after = self.releases.is_empty() && (!self.one_grasp_each || self.garbage_after_grasp);
+        let hold = if self.garbage_in_hold || reach_after { opt(&self.garbage) } else { String::new() };
         // After a grasp without a release, silence only where the
         // transcriptions have it (the garbage of `hold` is the next reach).
         let after = if self.releases.is_empty() && !self.silence_after_grasp { String::new() } else { opt(&filler) };
         let body = format!("{}GRASP {}{}{}", opt(&filler), hold, release, after);
-        Ok(format!("GRASP = ({})\n({})*\n", alt(&self.grasps), body.trim_end()))
+        let times = if self.one_grasp_each { "" } else { "*" };
+        Ok(format!("GRASP = ({})\n({}){times}\n", alt(&self.grasps), body.trim_end()))
     }
 }
 
@@ -220,10 +246,35 @@ mod tests {
         assert!(!t.silence_after_grasp);
         assert!(TrainedClasses::from_labels(&inv, per_grasp.iter().flatten()).silence_after_grasp);
         let text = t.grammar().expect("grammar");
-        assert!(text.contains("GRASP [GARBAGE])"), "{text}");
+        assert!(text.contains("[GARBAGE | SIL] GRASP)\n"), "{text}");
         let ended = TrainedClasses::from_transcriptions(&inv, &[labels(&["SIL", "GARBAGE", "Tip", "GARBAGE", "SIL"])]);
         assert!(ended.silence_after_grasp);
         assert!(ended.grammar().expect("grammar").contains("GRASP [GARBAGE] [GARBAGE | SIL]"));
+    }
+
+    /// One recording per grasp: the network holds exactly one, so the
+    /// opening hand of a reach is not a grasp of its own before the real one.
+    #[test]
+    fn one_grasp_per_recording_gives_a_network_of_one_grasp() {
+        let inv = ClassInventory::kamakura();
+        let names: Vec<&str> = inv.classes.iter().map(|c| c.name.as_str()).collect();
+        let each = vec![labels(&["SIL", "GARBAGE", "PoS", "RLS", "SIL"]), labels(&["SIL", "Tip", "RLS", "SIL"])];
+        let t = TrainedClasses::from_transcriptions(&inv, &each);
+        assert!(t.one_grasp_each);
+        let text = t.grammar().expect("grammar");
+        assert!(!text.contains('*'), "{text}");
+        let g = Grammar::parse(&text, &names).expect("parses");
+        assert_eq!(g.main.models().into_iter().collect::<BTreeSet<_>>(), t.models());
+        // A recording with two grasps keeps the loop.
+        let task = vec![labels(&["SIL", "PoS", "RLS", "GARBAGE", "Tip", "RLS", "SIL"]), each[1].clone()];
+        let many = TrainedClasses::from_transcriptions(&inv, &task);
+        assert!(!many.one_grasp_each);
+        assert!(many.grammar().expect("grammar").contains(")*"));
+        // Garbage after the grasp of a reach-and-hold stays where the
+        // transcriptions have it.
+        let held_then_moved = vec![labels(&["SIL", "PoS", "GARBAGE"]), labels(&["SIL", "Tip"])];
+        let t = TrainedClasses::from_transcriptions(&inv, &held_then_moved);
+        assert!(t.grammar().expect("grammar").contains("GRASP [GARBAGE])"));
     }
 
     #[test]

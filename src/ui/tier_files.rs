@@ -93,11 +93,17 @@ impl TierImportDialog {
             if let Some(e) = &self.error {
                 ui.colored_label(ui.visuals().error_fg_color, e);
             }
+            // Said before the click: a tier longer than the recording is cut.
+            if let Some(Ok((_, notes))) = session.demonstration(&file.demo).map(|d| file.checked(session, d)) {
+                for note in notes {
+                    ui.colored_label(ui.visuals().warn_fg_color, note);
+                }
+            }
             ui.horizontal(|ui| {
                 if ui.button("Replace the reference").clicked() {
                     let file = &self.file;
                     match session.demonstration(&file.demo).map(|d| file.checked(session, d)) {
-                        Some(Ok(segments)) => {
+                        Some(Ok((segments, _))) => {
                             commands.push(EditCommand::ReplaceReference { demo: file.demo.clone(), segments }.into());
                             done = true;
                         }
