@@ -42,6 +42,35 @@ fn mask_proposes_a_dead_sensor_and_model_sets_keep_their_mask() {
     assert!(!r.ok && r.stderr.contains("not a channel"), "{}", r.stderr);
 }
 
+/// A sensor dead for one user only (a loose cable on the glove they wore) is
+/// reported by `mask` and left out of that user's recognition, with a note.
+#[test]
+fn a_sensor_dead_for_one_user_is_reported_and_left_out_of_their_recognition() {
+    // Three users, so that one user's recordings are under half of the session's.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path();
+    let r = grasplab(&["simulate", "--out", &s(path), "--users", "3", "--demos", "4", "--train", "2", "--force"]);
+    assert!(r.ok, "{}", r.stderr);
+    let mut session = Session::load(path).expect("loads");
+    let c = session.profile.channels.iter().position(|c| c.name == "middle_pij").expect("channel");
+    let user = session.users[1].id.clone();
+    for d in session.demonstrations.iter_mut().filter(|d| d.user == user) {
+        for f in 0..d.raw.len() {
+            d.raw.data[f * d.raw.channels + c] = 42.0;
+        }
+    }
+    session.save(path).expect("saves");
+    let r = grasplab(&["mask", "--session", &s(path)]);
+    let line = format!("dead for {user}? middle_pij: constant in all 4 of their recordings");
+    assert!(r.ok && r.stdout.contains(&line) && !r.stdout.contains("dead? middle_pij"), "{}", r.stdout);
+    let r = grasplab(quick_train(&s(path), "m"));
+    assert!(r.ok, "{}", r.stderr);
+    let r = grasplab(&["recognize", "--session", &s(path), "--models", "m", "--dry-run"]);
+    let note = format!("note: user {user}: middle_pij did not move in any of their 4 recordings");
+    assert!(r.ok && r.stderr.contains(&note), "{}", r.stderr);
+    assert_eq!(r.stderr.matches("did not move").count(), 1, "{}", r.stderr);
+}
+
 #[test]
 fn classes_switch_taxonomies_and_refuse_what_the_data_uses() {
     let dir = small();

@@ -61,6 +61,11 @@ pub fn run(a: &CrossvalArgs) -> Result<()> {
         }
         let spec = spec_from(&a.opts, &session, &train)?;
         let (tm, _) = pipeline::train(&session, &train, &spec, "crossval", &Control::default())?;
+        for note in
+            pipeline::dead_sensors::notes(&session, &pipeline::dead_sensors::dead_for_users(&session, &tm, &test))
+        {
+            eprintln!("note: {note}");
+        }
         let hyps: Vec<Vec<Segment>> =
             pipeline::recognize(&session, &tm, &test)?.into_iter().map(|d| d.segments).collect();
         let ev = pipeline::score(&session, &test, &hyps);

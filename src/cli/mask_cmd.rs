@@ -59,6 +59,23 @@ pub fn run(a: &MaskArgs) -> Result<()> {
         let state = if mask.contains(&d.channel) { "masked" } else { "not masked" };
         println!("dead? {}: {} ({state})", d.channel, d.reason);
     }
+    // A sensor dead for one user only: recognition leaves it out of that
+    // user's recordings by itself (pipeline::dead_sensors), so it is reported,
+    // not proposed for everyone's mask.
+    for u in &session.users {
+        let theirs: Vec<&Demonstration> = demos.iter().copied().filter(|d| d.user == u.id).collect();
+        if theirs.len() < crate::pipeline::dead_sensors::MIN_RECORDINGS {
+            continue;
+        }
+        for d in dead_sensors(&session.profile, &theirs) {
+            if d.stuck_in == d.of && !dead.iter().any(|x| x.channel == d.channel) && !mask.contains(&d.channel) {
+                println!(
+                    "dead for {}? {}: constant in all {} of their recordings (recognition leaves it out for them)",
+                    u.id, d.channel, d.of
+                );
+            }
+        }
+    }
     let changed = mask != session.mask;
     let list = |m: &crate::data::SensorMask| {
         if m.len() == 0 {

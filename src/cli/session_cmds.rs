@@ -568,6 +568,11 @@ pub fn recognize(a: &RecognizeArgs) -> Result<()> {
     for (name, tm) in &loaded {
         let idx: Vec<usize> = (0..demos.len()).filter(|&i| &sets[i] == name).collect();
         let these: Vec<&crate::data::Demonstration> = idx.iter().map(|&i| demos[i]).collect();
+        for note in
+            pipeline::dead_sensors::notes(&session, &pipeline::dead_sensors::dead_for_users(&session, tm, &these))
+        {
+            eprintln!("note: {note}");
+        }
         for (i, h) in idx.into_iter().zip(pipeline::recognize(&session, tm, &these)?) {
             hyps[i] = Some(h);
         }
@@ -716,7 +721,12 @@ fn references_for(
         "reference" => return Ok(demos.iter().map(|d| pipeline::aligned_segments(d).map(<[_]>::to_vec)).collect()),
         "truth" => {
             if let Some(d) = demos.iter().find(|d| d.truth.is_none()) {
-                bail!("demonstration {} has no truth tier (only simulated sessions have one)", d.id);
+                let hint = if std::path::Path::new("truth").exists() {
+                    "; for the files in ./truth, give --reference ./truth"
+                } else {
+                    ""
+                };
+                bail!("demonstration {} has no truth tier (only simulated sessions have one){hint}", d.id);
             }
             return Ok(demos.iter().map(|d| d.truth.clone()).collect());
         }

@@ -132,6 +132,38 @@ pub fn feature_names(config: &FeatureConfig, profile: &DeviceProfile, mask: &Sen
     names
 }
 
+/// The feature dimensions that channel `channel` feeds under `config` (its
+/// angle and that angle's delta, or its pad), in [`feature_names`]' layout;
+/// empty for a channel the features do not use. TacMax is not counted: it is
+/// the maximum over the pads, taken relative to each pad's rest level, so a
+/// sensor stuck at one reading adds nothing to it.
+pub fn channel_feature_dims(
+    config: &FeatureConfig,
+    profile: &DeviceProfile,
+    mask: &SensorMask,
+    channel: usize,
+) -> Vec<usize> {
+    let ang = unmasked(profile.used_angle_channels(), profile, mask);
+    let pads = unmasked(profile.pad_channels(), profile, mask);
+    let mut at = 0;
+    let mut dims = Vec::new();
+    for b in &config.blocks {
+        let block: &[usize] = match b {
+            FeatureBlock::Ang | FeatureBlock::AngDiff => &ang,
+            FeatureBlock::Tac => &pads,
+            FeatureBlock::TacMax => {
+                at += 1;
+                continue;
+            }
+        };
+        if let Some(k) = block.iter().position(|&i| i == channel) {
+            dims.push(at + k);
+        }
+        at += block.len();
+    }
+    dims
+}
+
 fn unmasked(indices: Vec<usize>, profile: &DeviceProfile, mask: &SensorMask) -> Vec<usize> {
     indices.into_iter().filter(|&i| !mask.masks_index(profile, i)).collect()
 }

@@ -185,6 +185,14 @@ impl Gaussian {
         n
     }
 
+    /// The marginal density over the dimensions `keep` (in that order): with a
+    /// diagonal covariance, the same Gaussian with the other dimensions left
+    /// out. Indices past the dimension are ignored.
+    pub fn marginal(&self, keep: &[usize]) -> Gaussian {
+        let pick = |v: &[f64]| keep.iter().filter_map(|&k| v.get(k).copied()).collect::<Vec<f64>>();
+        Gaussian::new(pick(&self.mean), pick(&self.var))
+    }
+
     /// `ln N(x; μ, σ²)`.
     #[inline]
     pub fn log_pdf(&self, x: &[f64]) -> f64 {
@@ -227,6 +235,15 @@ impl Mixture {
         self.components.is_empty()
     }
 
+    /// The marginal mixture over the dimensions `keep` ([`Gaussian::marginal`]
+    /// of every component, weights unchanged).
+    pub fn marginal(&self, keep: &[usize]) -> Mixture {
+        Mixture {
+            weights: self.weights.clone(),
+            components: self.components.iter().map(|g| g.marginal(keep)).collect(),
+        }
+    }
+
     /// `ln b(x) = ln Σ_m w_m N_m(x)`.
     pub fn log_pdf(&self, x: &[f64]) -> f64 {
         let mut acc = LZERO;
@@ -249,6 +266,24 @@ mod tests {
         let x = [2.0, -1.5];
         let expect = -0.5 * (2.0 * LN_2PI + (4.0f64).ln() + (0.25f64).ln() + 0.25 + 1.0);
         assert!((g.log_pdf(&x) - expect).abs() < 1e-12);
+    }
+
+    /// Leaving dimensions out of a diagonal Gaussian integrates them out: the
+    /// marginal's density is the full one's over the kept dimensions.
+    #[test]
+    fn a_marginal_is_the_density_of_the_kept_dimensions() {
+        let g = Gaussian::new(vec![1.0, -2.0, 0.5], vec![4.0, 0.25, 2.0]);
+        let m = g.marginal(&[0, 2]);
+        assert_eq!(m.mean(), [1.0, 0.5]);
+        assert_eq!(m.var(), [4.0, 2.0]);
+        let x = [2.0, 9.0, -0.5];
+        let expect = -0.5 * (2.0 * LN_2PI + (4.0f64).ln() + (2.0f64).ln() + 0.25 + 0.5);
+        assert!((m.log_pdf(&[x[0], x[2]]) - expect).abs() < 1e-12);
+        let mix = Mixture { weights: vec![0.25, 0.75], components: vec![g.clone(), g.marginal(&[0, 1, 2])] };
+        let mm = mix.marginal(&[1]);
+        assert_eq!(mm.weights, [0.25, 0.75]);
+        let one = Gaussian::new(vec![-2.0], vec![0.25]);
+        assert!((mm.log_pdf(&[-1.0]) - one.log_pdf(&[-1.0])).abs() < 1e-12);
     }
 
     #[test]

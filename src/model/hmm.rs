@@ -339,6 +339,27 @@ impl ModelSet {
         self.models.first().map_or(0, Hmm::dim)
     }
 
+    /// The model set over the feature dimensions `keep` only (in that order):
+    /// every state's density marginalised ([`Mixture::marginal`]), the
+    /// transitions and the variance floor's kept dimensions unchanged. For
+    /// features known to be missing in a recording (a sensor dead in it),
+    /// decoding with this set is decoding with those dimensions integrated
+    /// out, as missing-feature recognisers do with diagonal Gaussians.
+    pub fn marginal(&self, keep: &[usize]) -> ModelSet {
+        let models = self
+            .models
+            .iter()
+            .map(|m| Hmm {
+                name: m.name.clone(),
+                states: m.states.iter().map(|s| s.marginal(keep)).collect(),
+                trans: m.trans.clone(),
+            })
+            .collect();
+        let var_floor =
+            self.var_floor.as_ref().map(|f| keep.iter().filter_map(|&k| f.get(k).copied()).collect::<Vec<f64>>());
+        ModelSet { models, inventory: self.inventory.clone(), var_floor }
+    }
+
     /// A model set whose every model has the topology of its class and every
     /// state the density `init`.
     pub fn uniform(inventory: &ClassInventory, topologies: &TopologyConfig, init: &Gaussian) -> Self {
@@ -398,6 +419,28 @@ mod tests {
         let m = TransMatrix::from_rows(&[vec![0.0, 1.0, 0.0], vec![0.0, 0.5, 0.2], vec![0.0; 3]]).unwrap();
         let h = Hmm::new("X", &Topology::Matrix(m), &g());
         assert!(h.validate().unwrap_err().contains("sums to"));
+    }
+
+    /// A set without some dimensions scores the remaining ones as before,
+    /// whatever the left-out dimensions hold.
+    #[test]
+    fn a_marginal_set_scores_the_kept_dimensions_only() {
+        let inv = ClassInventory::kamakura();
+        let init = Gaussian::new(vec![0.0, 1.0, 2.0], vec![1.0, 2.0, 3.0]);
+        let mut set = ModelSet::uniform(&inv, &TopologyConfig::default(), &init);
+        set.var_floor = Some(vec![0.1, 0.2, 0.3]);
+        set.models[0].states[1] = Mixture::single(Gaussian::new(vec![5.0, -1.0, 0.5], vec![0.5, 4.0, 1.5]));
+        let keep = [0, 2];
+        let m = set.marginal(&keep);
+        assert_eq!(m.dim(), 2);
+        assert!(m.validate().is_ok());
+        assert_eq!(m.var_floor, Some(vec![0.1, 0.3]));
+        assert_eq!(m.models[0].trans, set.models[0].trans);
+        let obs = crate::model::ObsMatrix::from_rows(&[vec![4.0, 100.0, 1.0], vec![0.0, -50.0, 2.0]]).expect("rows");
+        let kept = obs.select_dims(&keep);
+        assert_eq!(kept.frame(0), [4.0, 1.0]);
+        let by_hand = Gaussian::new(vec![5.0, 0.5], vec![0.5, 1.5]).log_pdf(&[4.0, 1.0]);
+        assert!((m.models[0].states[1].log_pdf(kept.frame(0)) - by_hand).abs() < 1e-12);
     }
 }
 

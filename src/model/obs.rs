@@ -83,6 +83,15 @@ impl ObsMatrix {
         Self { dim: self.dim, data: self.data[start * self.dim..(end + 1) * self.dim].to_vec() }
     }
 
+    /// Every frame with only the dimensions `keep` (in that order); indices
+    /// past the dimension are ignored. The observations of
+    /// [`super::ModelSet::marginal`].
+    pub fn select_dims(&self, keep: &[usize]) -> ObsMatrix {
+        let keep: Vec<usize> = keep.iter().copied().filter(|&k| k < self.dim).collect();
+        let data = self.frames().flat_map(|f| keep.iter().map(move |&k| f[k])).collect();
+        Self { dim: keep.len(), data }
+    }
+
     /// The contiguous data.
     pub fn as_flat(&self) -> &[f64] {
         &self.data

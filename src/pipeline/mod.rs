@@ -7,6 +7,7 @@
 
 pub mod adapt;
 pub mod baseline;
+pub mod dead_sensors;
 pub mod online;
 pub mod recipe;
 pub mod shape;
@@ -762,15 +763,27 @@ pub fn network(tm: &TrainedModels) -> Result<Network> {
 }
 
 /// Recognises demonstrations (in parallel); one result per demonstration.
+///
+/// A sensor dead in all of a user's recordings is left out of that user's
+/// recognition ([`dead_sensors`]; [`dead_sensors::notes`] says which).
 pub fn recognize(session: &Session, tm: &TrainedModels, demos: &[&Demonstration]) -> Result<Vec<Decoded>> {
     let net = network(tm)?;
     let spec = user_norm::spec_for(session, &tm.spec, demos)?;
+    let dead = dead_sensors::dead_for_users(session, tm, demos);
+    let marginal = dead_sensors::marginal_models(&tm.models, &dead);
     demos
         .par_iter()
         .map(|d| {
-            let obs = features_of(session, d, &spec)?;
-            let mut out = decode_demo(&tm.models, &net, &obs, d, &tm.spec.decode)
-                .with_context(|| format!("recognising {}", d.id))?;
+            let mut obs = features_of(session, d, &spec)?;
+            let models = match (dead.get(&d.user), marginal.get(&d.user)) {
+                (Some(dd), Some(m)) => {
+                    obs = obs.select_dims(&dd.keep);
+                    m
+                }
+                _ => &tm.models,
+            };
+            let mut out =
+                decode_demo(models, &net, &obs, d, &tm.spec.decode).with_context(|| format!("recognising {}", d.id))?;
             if spec.snap_to_contacts {
                 snap::snap_grasp_starts(session, &spec, d, &mut out.segments);
             }

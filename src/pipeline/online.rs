@@ -38,7 +38,7 @@ use crate::data::timing::missing_in_step;
 use crate::data::{Calibration, DeviceProfile, FeatureBlock, SensorMask, Session};
 use crate::model::decode::{observed_span, DecodeConfig, Decoder};
 use crate::model::network::Network;
-use crate::model::Segment;
+use crate::model::{ModelSet, Segment};
 
 use super::{network, TrainSpec, TrainedModels, MAX_MISSING_S};
 
@@ -50,6 +50,11 @@ pub const WARMUP_S: f64 = 3.0;
 pub struct OnlineModels {
     /// The models.
     pub tm: TrainedModels,
+    /// What decoding uses: `tm`'s models, or their marginal without the
+    /// sensors dead in all of the user's recordings ([`super::dead_sensors`]).
+    models: ModelSet,
+    /// The feature dimensions decoded (`None`: all).
+    keep: Option<Vec<usize>>,
     net: Network,
     spec: TrainSpec,
     offset: Option<Vec<f64>>,
@@ -93,7 +98,17 @@ impl OnlineModels {
             );
         }
         let mask = spec.mask.clone().unwrap_or_else(|| session.mask.clone());
+        let dead = super::dead_sensors::dead_for_user(session, &tm, user);
+        let (models, keep) = match &dead {
+            Some(d) => {
+                notes.push(super::dead_sensors::note(session, user, d));
+                (tm.models.marginal(&d.keep), Some(d.keep.clone()))
+            }
+            None => (tm.models.clone(), None),
+        };
         Ok(Self {
+            models,
+            keep,
             net,
             offset,
             profile: session.profile.clone(),
@@ -158,7 +173,7 @@ impl OnlineModels {
         let decoder =
             // The spec's latency bound, when one is set ([`Self::bounded`]),
             // forces decisions; without one the output equals the batch decoder's.
-            Decoder::new(&self.tm.models, &self.net, DecodeConfig { ..self.spec.decode.clone() })?;
+            Decoder::new(&self.models, &self.net, DecodeConfig { ..self.spec.decode.clone() })?;
         let warming = self.spec.features.pad_baseline && !self.profile.pad_channels().is_empty();
         let features = if warming { None } else { Some(self.features(None, period)?) };
         Ok(OnlineRecognizer {
@@ -261,6 +276,9 @@ impl OnlineRecognizer<'_> {
                 let mut y = vec![0.0; t.output_dim()];
                 t.apply_frame(&x, &mut y);
                 x = y;
+            }
+            if let Some(keep) = &self.m.keep {
+                x = keep.iter().filter_map(|&k| x.get(k).copied()).collect();
             }
             for _ in 0..self.missing.pop_front().unwrap_or(0) {
                 self.decoder
