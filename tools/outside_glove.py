@@ -23,7 +23,7 @@ and score against the truth with evaluate --reference OUT/truth --tier truth.
 tools/outside_glove_check.sh runs that, leaving each user out in turn.
 
 Usage: outside_glove.py [--seed N] [--out DIR] [--no-fsr] [--hold] [--offset-sd DEG]
-                        [--classes N] [--tasks N] [--no-dead]
+                        [--classes N] [--tasks N] [--no-dead] [--grasps N]
 """
 import argparse, json, math, os, random
 
@@ -36,6 +36,7 @@ ap.add_argument("--offset-sd", type=float, default=8.0, help="spread of the user
 ap.add_argument("--classes", type=int, default=4, help="how many of the six objects")
 ap.add_argument("--tasks", type=int, default=12, help="recordings per user")
 ap.add_argument("--no-dead", action="store_true", help="P3's pinkie FSR works")
+ap.add_argument("--grasps", type=int, default=3, help="grasps per recording (each with its release)")
 args = ap.parse_args()
 seed, out = args.seed, args.out
 R = random.Random(seed)
@@ -87,7 +88,7 @@ man = open(out+"/labels.csv","w"); man.write("file,user,transcription,split,demo
 for u in users:
     for task in range(args.tasks):
         demo = f"{u['id'].lower()}_task{task+1:02d}"
-        classes = [R.choice(CLASSES) for _ in range(1 if HOLD else 3)]
+        classes = [R.choice(CLASSES) for _ in range(1 if HOLD else args.grasps)]
         # the timeline: keyframes (time, posture) and contact intervals per finger
         segs = []; tnow = R.uniform(0.8,1.5); keys=[(0.0,REST)]; keys.append((tnow,REST)); contacts=[]; lab=[]
         for c in classes:

@@ -1,6 +1,6 @@
 #!/bin/bash
 # Leave-one-user-out through the documented path on tools/outside_glove.py's recordings:
-# import csv (with --contacts when the glove has FSRs, else --no-release for --hold data),
+# import csv (--contacts when the glove has FSRs, --no-release for --hold data),
 # then per user: train on the other three, recognise the user, evaluate against the truth
 # TextGrids in recorded time. Prints per-user and overall accuracy and boundary medians.
 #   tools/outside_glove_check.sh DIR [train options...]     (DIR from outside_glove.py)
@@ -10,10 +10,13 @@ set -euo pipefail
 D=$(cd "$1" && pwd); shift
 G=${GRASPLAB:-grasplab}
 classes=$(python3 -c "import csv,sys; print(','.join(sorted({g for r in csv.DictReader(open(sys.argv[1])) for g in r['transcription'].split()})))" "$D/labels.csv")
-if grep -q fsr_ "$D/cg22.json"; then labels=--contacts; else labels=--no-release; fi
+labels=()
+if grep -q fsr_ "$D/cg22.json"; then labels+=(--contacts); fi
+# Reach-and-hold recordings (--hold) have no release in their truth.
+if ! grep -qs '"RLS"' "$D"/truth/*.TextGrid; then labels+=(--no-release); fi
 rm -rf "$D/sess"
 "$G" import csv --mapping "$D/cg22_map.json" --session "$D/sess" --new-session --manifest "$D/labels.csv" \
-    $labels --classes "$classes" > "$D/import.log" 2>&1
+    "${labels[@]}" --classes "$classes" > "$D/import.log" 2>&1
 for u in P1 P2 P3 P4; do
   f="$D/fold_$u"; rm -rf "$f"; cp -r "$D/sess" "$f"
   sqlite3 "$f/session.sqlite" "update split set part = case when demo in (select id from demonstrations where user='$u') then 1 else 0 end"
