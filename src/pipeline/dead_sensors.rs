@@ -23,7 +23,7 @@ use std::collections::BTreeMap;
 use crate::data::dead_sensors::dead_sensors;
 use crate::data::features::channel_feature_dims;
 use crate::data::{Demonstration, FeatureConfig, SensorMask, Session};
-use crate::model::ModelSet;
+use crate::model::{ModelSet, ObsMatrix};
 
 use super::TrainedModels;
 
@@ -97,9 +97,35 @@ fn dead_under(
     }
 }
 
-/// The model set for each user in `dead` (the marginal over what they keep).
-pub fn marginal_models(models: &ModelSet, dead: &BTreeMap<String, DeadForUser>) -> BTreeMap<String, ModelSet> {
-    dead.iter().map(|(u, d)| (u.clone(), models.marginal(&d.keep))).collect()
+/// Per user of `demos` with dead sensors, the feature dimensions kept and
+/// the model set over them ([`ModelSet::marginal`]).
+pub fn marginal_models(
+    session: &Session,
+    tm: &TrainedModels,
+    demos: &[&Demonstration],
+) -> BTreeMap<String, (Vec<usize>, ModelSet)> {
+    dead_for_users(session, tm, demos)
+        .into_iter()
+        .map(|(u, d)| {
+            let m = tm.models.marginal(&d.keep);
+            (u, (d.keep, m))
+        })
+        .collect()
+}
+
+/// The models and observations to decode `user`'s recording with: the
+/// marginal set and the kept dimensions where [`marginal_models`] has the
+/// user, else `models` and `obs` as they are.
+pub fn for_user<'a>(
+    marginal: &'a BTreeMap<String, (Vec<usize>, ModelSet)>,
+    models: &'a ModelSet,
+    user: &str,
+    obs: ObsMatrix,
+) -> (&'a ModelSet, ObsMatrix) {
+    match marginal.get(user) {
+        Some((keep, m)) => (m, obs.select_dims(keep)),
+        None => (models, obs),
+    }
 }
 
 /// One line per user with dead sensors, for the command line and the app.

@@ -765,23 +765,16 @@ pub fn network(tm: &TrainedModels) -> Result<Network> {
 /// Recognises demonstrations (in parallel); one result per demonstration.
 ///
 /// A sensor dead in all of a user's recordings is left out of that user's
-/// recognition ([`dead_sensors`]; [`dead_sensors::notes`] says which).
+/// recognition ([`dead_sensors`]; [`dead_sensors::notes`] says which), as
+/// in [`align`].
 pub fn recognize(session: &Session, tm: &TrainedModels, demos: &[&Demonstration]) -> Result<Vec<Decoded>> {
     let net = network(tm)?;
     let spec = user_norm::spec_for(session, &tm.spec, demos)?;
-    let dead = dead_sensors::dead_for_users(session, tm, demos);
-    let marginal = dead_sensors::marginal_models(&tm.models, &dead);
+    let marginal = dead_sensors::marginal_models(session, tm, demos);
     demos
         .par_iter()
         .map(|d| {
-            let mut obs = features_of(session, d, &spec)?;
-            let models = match (dead.get(&d.user), marginal.get(&d.user)) {
-                (Some(dd), Some(m)) => {
-                    obs = obs.select_dims(&dd.keep);
-                    m
-                }
-                _ => &tm.models,
-            };
+            let (models, obs) = dead_sensors::for_user(&marginal, &tm.models, &d.user, features_of(session, d, &spec)?);
             let mut out =
                 decode_demo(models, &net, &obs, d, &tm.spec.decode).with_context(|| format!("recognising {}", d.id))?;
             if spec.snap_to_contacts {
@@ -813,12 +806,13 @@ pub fn decode_demo(
 /// training, so GARBAGE and SIL get their own segments).
 pub fn align(session: &Session, tm: &TrainedModels, demos: &[&Demonstration]) -> Result<Vec<Decoded>> {
     let spec = user_norm::spec_for(session, &tm.spec, demos)?;
+    let marginal = dead_sensors::marginal_models(session, tm, demos);
     demos
         .par_iter()
         .map(|d| {
-            let obs = features_of(session, d, &spec)?;
+            let (models, obs) = dead_sensors::for_user(&marginal, &tm.models, &d.user, features_of(session, d, &spec)?);
             let labels = tm.spec.prep.apply(&d.transcription, &tm.models.inventory);
-            force_align(&tm.models, &labels, &obs).with_context(|| format!("aligning {}", d.id))
+            force_align(models, &labels, &obs).with_context(|| format!("aligning {}", d.id))
         })
         .collect()
 }
