@@ -176,6 +176,9 @@ pub fn run(a: &AdaptArgs) -> Result<()> {
         if a.unsupervised { "unsupervised" } else { "supervised" },
         demos.len()
     );
+    if base.spec.user_norm.as_ref().is_some_and(|n| n.is_fitted()) {
+        eprintln!("note: {}", adapt::normalised_base_note(&a.models));
+    }
     let start = Instant::now();
     let result = adapt::adapt_to_user(&session, &base, &a.user, &demos, &opts, &a.name)?;
     let secs = start.elapsed().as_secs_f64();

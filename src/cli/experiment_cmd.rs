@@ -51,6 +51,11 @@ pub struct ExperimentArgs {
     /// Adaptation: MAP's prior weight tau, in frames (default 20, HTK's).
     #[arg(long)]
     pub tau: Option<f64>,
+    /// Adaptation: train every system with grasplab's default recipe (what
+    /// `grasplab train` does without options: features from the glove,
+    /// per-user normalisation, the shape search) instead of the thesis's.
+    #[arg(long)]
+    pub default_recipe: bool,
 }
 
 /// Runs `experiment`.
@@ -107,6 +112,7 @@ fn adaptation(a: &ExperimentArgs) -> Result<()> {
         super::checks::non_negative("--tau", t)?;
         cfg.tau = t;
     }
+    cfg.default_recipe = a.default_recipe;
     if let Some(n) = a.test_demos {
         if n == 0 {
             bail!("--test-demos must be at least 1: the accuracy is measured on the test demonstrations");

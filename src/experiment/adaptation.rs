@@ -40,6 +40,10 @@ pub struct AdaptationConfig {
     pub spec: TrainSpec,
     /// The shape of MLLR's transform.
     pub mllr: MllrShape,
+    /// Train every system with grasplab's default recipe (chosen from the
+    /// simulated session: features, per-user normalisation, the shape search)
+    /// instead of `spec`.
+    pub default_recipe: bool,
 }
 
 impl AdaptationConfig {
@@ -55,6 +59,7 @@ impl AdaptationConfig {
             confidence: adapt::DEFAULT_CONFIDENCE,
             spec: TrainSpec::thesis(),
             mllr: MllrShape::PerBlock,
+            default_recipe: false,
         }
     }
 
@@ -170,6 +175,9 @@ pub struct AdaptationReport {
     pub seconds: f64,
     /// Worker threads.
     pub threads: usize,
+    /// Whether the systems were trained with the default recipe (else the
+    /// thesis's configuration).
+    pub default_recipe: bool,
 }
 
 fn by_ids<'a>(s: &'a Session, ids: &[String], keep: impl Fn(&str) -> bool) -> Vec<&'a Demonstration> {
@@ -234,8 +242,13 @@ pub fn run(cfg: &AdaptationConfig, tick: &(dyn Fn(&str) + Sync)) -> Result<Adapt
     let start = Instant::now();
     let session = simulate_session(&cfg.corpus, "adaptation")?;
     let users: Vec<String> = session.users.iter().map(|u| u.id.clone()).collect();
+    let spec = if cfg.default_recipe {
+        pipeline::recipe::default_spec_for(&session, session.mask.clone()).0
+    } else {
+        cfg.spec.clone()
+    };
     let train = |demos: &[&Demonstration], name: &str| -> Result<TrainedModels> {
-        let (tm, _) = pipeline::train(&session, demos, &cfg.spec, name, &Control::default())?;
+        let (tm, _) = pipeline::train(&session, demos, &spec, name, &Control::default())?;
         tick(&format!("trained {name}"));
         Ok(tm)
     };
@@ -321,6 +334,7 @@ pub fn run(cfg: &AdaptationConfig, tick: &(dyn Fn(&str) + Sync)) -> Result<Adapt
         mllr: cfg.mllr,
         seconds: start.elapsed().as_secs_f64(),
         threads: rayon::current_num_threads(),
+        default_recipe: cfg.default_recipe,
     })
 }
 
@@ -333,7 +347,8 @@ pub fn markdown(r: &AdaptationReport) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "## Adapting the multi-user system to a new user (MAP tau {}, unsupervised confidence {} nats/frame, MLLR {})\n",
+        "## Adapting the multi-user system to a new user ({}; MAP tau {}, unsupervised confidence {} nats/frame, MLLR {})\n",
+        if r.default_recipe { "grasplab's default recipe" } else { "the thesis's system" },
         r.tau,
         r.confidence,
         r.mllr.name()
@@ -490,5 +505,18 @@ mod tests {
         assert!(text.contains("| 3 |") && text.contains("MAP unsupervised"), "{text}");
         assert!(text.contains("User4's test split, 12 grasps"), "{text}");
         assert!(text.contains("MLLR (bias) unsupervised") && text.contains("mllr-bias unsup"), "{text}");
+        assert!(text.contains("the thesis's system"), "{text}");
+    }
+
+    /// `--default-recipe`: every system is what `grasplab train` makes without
+    /// options (here with per-user normalisation), and the table says so.
+    #[test]
+    fn the_quick_experiment_runs_on_the_default_recipe() {
+        let cfg = AdaptationConfig { counts: vec![0, 1], default_recipe: true, ..AdaptationConfig::quick(3) };
+        let r = run(&cfg, &|_| {}).expect("runs");
+        assert!(r.default_recipe);
+        assert_eq!(r.users[0].cells.len(), 8);
+        assert!(r.users[0].without > 0.0);
+        assert!(markdown(&r).contains("grasplab's default recipe"));
     }
 }

@@ -437,6 +437,24 @@ fn feature_label(c: &crate::data::FeatureConfig) -> String {
     c.blocks.iter().map(|b| format!("{b:?}")).collect::<Vec<_>>().join("+")
 }
 
+/// Whether a model set normalises users (the default recipe's per-user
+/// normalisation, fitted), read from its session record without loading its
+/// models (the app asks every frame).
+pub fn record_normalises_users(r: &crate::data::ModelSetRecord) -> bool {
+    r.config.get("user_norm").and_then(|n| n.get("target")).and_then(|t| t.as_array()).is_some_and(|t| !t.is_empty())
+}
+
+/// What to tell someone adapting model set `name` when it already normalises
+/// users ([`record_normalises_users`]).
+pub fn normalised_base_note(name: &str) -> String {
+    format!(
+        "{name:?} already moves each user's mean posture onto the training users' (the default recipe's per-user \
+         normalisation, from all of the user's recordings); on the simulated thesis corpus, adapting such a set \
+         from 5 demonstrations did not close the gap to a set trained with the user's data (README, \"Adapting \
+         to a new user\"; `grasplab experiment adaptation --default-recipe`)"
+    )
+}
+
 /// The method with MLLR's shape where it runs ("map", "mllr (bias)",
 /// "both (per-block)").
 pub fn method_label(m: Method, shape: MllrShape) -> String {
@@ -623,6 +641,26 @@ pub fn evaluate_on(session: &Session, tm: &TrainedModels, demos: &[&Demonstratio
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The app reads the normalisation from a record, the command line from
+    /// the loaded spec: both must agree on what a fitted one looks like.
+    #[test]
+    fn a_record_tells_whether_its_set_normalises_users() {
+        use crate::pipeline::user_norm::UserNorm;
+        let mut spec = crate::pipeline::TrainSpec::thesis();
+        let record = |spec: &crate::pipeline::TrainSpec| crate::data::ModelSetRecord {
+            name: "m".into(),
+            config: serde_json::to_value(spec).expect("serialises"),
+            report: serde_json::Value::Null,
+            models: serde_json::Value::Null,
+        };
+        assert!(!record_normalises_users(&record(&spec)));
+        spec.user_norm = Some(UserNorm::default());
+        assert!(!record_normalises_users(&record(&spec)), "asked for, not fitted");
+        spec.user_norm = Some(UserNorm { dims: vec![0], target: vec![1.0], offsets: Default::default() });
+        assert!(record_normalises_users(&record(&spec)));
+        assert!(normalised_base_note("m").contains("--default-recipe"));
+    }
     use crate::model::train::Control;
     use crate::model::TopologyConfig;
     use crate::sim::{simulate_session, CorpusConfig};

@@ -633,6 +633,9 @@ fn adapt_ui(
             }
         });
     });
+    if session.model_sets.iter().any(|m| m.name == base && adaptation::record_normalises_users(m)) {
+        ui.label(adaptation::normalised_base_note(&base));
+    }
     let available = adaptation::first_training_demos(session, &user, usize::MAX).len();
     ui.horizontal(|ui| {
         let l = ui.label("demonstrations");
