@@ -72,29 +72,27 @@ fn dead_under(
     dim: usize,
     user: &str,
 ) -> Option<DeadForUser> {
-    {
-        let theirs: Vec<&Demonstration> = session.demonstrations.iter().filter(|o| o.user == user).collect();
-        let examined = theirs.iter().filter(|o| o.raw.len() >= 2).count();
-        if examined < MIN_RECORDINGS {
-            return None;
-        }
-        let dead: Vec<(usize, Vec<usize>)> = dead_sensors(&session.profile, &theirs)
-            .into_iter()
-            .filter(|s| s.stuck_in == s.of)
-            .filter_map(|s| session.profile.channels.iter().position(|c| c.name == s.channel))
-            .map(|c| (c, channel_feature_dims(features, &session.profile, mask, c)))
-            .filter(|(_, dims)| !dims.is_empty())
-            .collect();
-        if dead.is_empty() {
-            return None;
-        }
-        let gone: Vec<usize> = dead.iter().flat_map(|(_, dims)| dims.iter().copied()).collect();
-        let keep: Vec<usize> = (0..dim).filter(|k| !gone.contains(k)).collect();
-        if keep.is_empty() {
-            return None;
-        }
-        Some(DeadForUser { channels: dead.into_iter().map(|(c, _)| c).collect(), recordings: examined, keep })
+    let theirs: Vec<&Demonstration> = session.demonstrations.iter().filter(|o| o.user == user).collect();
+    let examined = theirs.iter().filter(|o| o.raw.len() >= 2).count();
+    if examined < MIN_RECORDINGS {
+        return None;
     }
+    let dead: Vec<(usize, Vec<usize>)> = dead_sensors(&session.profile, &theirs)
+        .into_iter()
+        .filter(|s| s.stuck_in == s.of)
+        .filter_map(|s| session.profile.channels.iter().position(|c| c.name == s.channel))
+        .map(|c| (c, channel_feature_dims(features, &session.profile, mask, c)))
+        .filter(|(_, dims)| !dims.is_empty())
+        .collect();
+    if dead.is_empty() {
+        return None;
+    }
+    let gone: Vec<usize> = dead.iter().flat_map(|(_, dims)| dims.iter().copied()).collect();
+    let keep: Vec<usize> = (0..dim).filter(|k| !gone.contains(k)).collect();
+    if keep.is_empty() {
+        return None;
+    }
+    Some(DeadForUser { channels: dead.into_iter().map(|(c, _)| c).collect(), recordings: examined, keep })
 }
 
 /// Per user of `demos` with dead sensors, the feature dimensions kept and
