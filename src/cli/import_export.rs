@@ -231,10 +231,11 @@ pub struct ImportCsvArgs {
     /// Which split the new demonstrations join.
     #[arg(long, value_enum, default_value = "none")]
     pub split: SplitArg,
-    /// Replace NaN and infinite cells by linear interpolation between the
-    /// finite values around them in the same column, with a warning naming
-    /// how many and where. Without it such a file is refused with its line and
-    /// column. Time cells must always be finite.
+    /// Replace empty, NaN and infinite cells by linear interpolation between
+    /// the finite values around them in the same column, with a warning naming
+    /// how many and where (a logger leaves a cell empty when a sensor's packet
+    /// was lost). Without it such a file is refused with its line and column.
+    /// Time cells must always be finite.
     #[arg(long)]
     pub interpolate_non_finite: bool,
     /// The CSV files (none with --manifest).

@@ -947,10 +947,18 @@ pub fn read_csv_with<R: Read>(
     Ok((Recording { timestamps, raw }, repaired))
 }
 
-/// A cell as a number: finite unless `allow_non_finite`.
+/// A cell as a number: finite unless `allow_non_finite`, which also reads an
+/// empty cell as NaN (a logger leaves a value out when a sensor's packet was
+/// lost), so that it is interpolated like one.
 fn parse_cell(text: &str, allow_non_finite: bool) -> std::result::Result<f64, String> {
     if text.is_empty() {
-        return Err("empty cell".into());
+        return if allow_non_finite {
+            Ok(f64::NAN)
+        } else {
+            Err("empty cell (a value the logger left out? `import csv --interpolate-non-finite` fills empty, NaN \
+                 and infinite cells by interpolation)"
+                .into())
+        };
     }
     match text.parse::<f64>() {
         Ok(v) if v.is_finite() || allow_non_finite => Ok(v),
@@ -1122,6 +1130,14 @@ mod tests {
                 InterpolatedRun { column: "p".into(), channel: "tac_index_tip".into(), frames: (3, 3), lines: (5, 5) },
             ]
         );
+        // Empty cells (values a logger left out) are refused with the same
+        // hint, and interpolated like NaN on request.
+        let gaps = "t,p,a\n100,4095,10\n110,4095,\n120,4095,30\n";
+        let e = read_csv_str("x.csv", gaps, &m, &p).unwrap_err().to_string();
+        assert!(e.starts_with("x.csv:3: column a: empty cell") && e.contains("--interpolate-non-finite"), "{e}");
+        let (r, runs) = read_csv_with("x.csv", gaps.as_bytes(), &m, &p, NonFinite::Interpolate).unwrap();
+        assert_eq!(r.raw.get(1, im), Some(20.0));
+        assert_eq!(runs.len(), 1);
         // A column with nothing finite cannot be repaired; a NaN time never can.
         let e = read_csv_with("x.csv", "t,p,a\n100,1,nan\n110,2,nan\n".as_bytes(), &m, &p, NonFinite::Interpolate)
             .unwrap_err()
