@@ -63,12 +63,9 @@ pub fn run(a: &MaskArgs) -> Result<()> {
     // user's recordings by itself (pipeline::dead_sensors), so it is reported,
     // not proposed for everyone's mask.
     for u in &session.users {
-        let theirs: Vec<&Demonstration> = demos.iter().copied().filter(|d| d.user == u.id).collect();
-        if theirs.len() < crate::pipeline::dead_sensors::MIN_RECORDINGS {
-            continue;
-        }
-        for d in dead_sensors(&session.profile, &theirs) {
-            if d.stuck_in == d.of && !dead.iter().any(|x| x.channel == d.channel) && !mask.contains(&d.channel) {
+        let Some((never, _)) = crate::pipeline::dead_sensors::never_moved(&session, &u.id) else { continue };
+        for d in never {
+            if !dead.iter().any(|x| x.channel == d.channel) && !mask.contains(&d.channel) {
                 println!(
                     "dead for {}? {}: constant in all {} of their recordings (recognition leaves it out for them)",
                     u.id, d.channel, d.of

@@ -20,7 +20,7 @@
 
 use std::collections::BTreeMap;
 
-use crate::data::dead_sensors::dead_sensors;
+use crate::data::dead_sensors::{dead_sensors, DeadSensor};
 use crate::data::features::channel_feature_dims;
 use crate::data::{Demonstration, FeatureConfig, SensorMask, Session};
 use crate::model::{ModelSet, ObsMatrix};
@@ -64,6 +64,19 @@ pub fn dead_for_user(session: &Session, tm: &TrainedModels, user: &str) -> Optio
     dead_under(session, &tm.spec.features, mask, tm.models.dim(), user)
 }
 
+/// The sensors that did not move in any of `user`'s recordings in the
+/// session, and how many recordings were examined; `None` below
+/// [`MIN_RECORDINGS`]. Every channel, used by a model set or not.
+pub fn never_moved(session: &Session, user: &str) -> Option<(Vec<DeadSensor>, usize)> {
+    let theirs: Vec<&Demonstration> = session.demonstrations.iter().filter(|o| o.user == user).collect();
+    let examined = theirs.iter().filter(|o| o.raw.len() >= 2).count();
+    if examined < MIN_RECORDINGS {
+        return None;
+    }
+    let never = dead_sensors(&session.profile, &theirs).into_iter().filter(|s| s.stuck_in == s.of).collect();
+    Some((never, examined))
+}
+
 /// [`dead_for_user`] for features `features` of dimension `dim` under `mask`.
 fn dead_under(
     session: &Session,
@@ -72,14 +85,9 @@ fn dead_under(
     dim: usize,
     user: &str,
 ) -> Option<DeadForUser> {
-    let theirs: Vec<&Demonstration> = session.demonstrations.iter().filter(|o| o.user == user).collect();
-    let examined = theirs.iter().filter(|o| o.raw.len() >= 2).count();
-    if examined < MIN_RECORDINGS {
-        return None;
-    }
-    let dead: Vec<(usize, Vec<usize>)> = dead_sensors(&session.profile, &theirs)
+    let (never, examined) = never_moved(session, user)?;
+    let dead: Vec<(usize, Vec<usize>)> = never
         .into_iter()
-        .filter(|s| s.stuck_in == s.of)
         .filter_map(|s| session.profile.channels.iter().position(|c| c.name == s.channel))
         .map(|c| (c, channel_feature_dims(features, &session.profile, mask, c)))
         .filter(|(_, dims)| !dims.is_empty())

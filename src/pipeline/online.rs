@@ -50,11 +50,10 @@ pub const WARMUP_S: f64 = 3.0;
 pub struct OnlineModels {
     /// The models.
     pub tm: TrainedModels,
-    /// What decoding uses: `tm`'s models, or their marginal without the
-    /// sensors dead in all of the user's recordings ([`super::dead_sensors`]).
-    models: ModelSet,
-    /// The feature dimensions decoded (`None`: all).
-    keep: Option<Vec<usize>>,
+    /// Where sensors are dead in all of the user's recordings
+    /// ([`super::dead_sensors`]): the feature dimensions decoded and the
+    /// models over them; `None`: `tm`'s models on every dimension.
+    marginal: Option<(Vec<usize>, ModelSet)>,
     net: Network,
     spec: TrainSpec,
     offset: Option<Vec<f64>>,
@@ -98,17 +97,13 @@ impl OnlineModels {
             );
         }
         let mask = spec.mask.clone().unwrap_or_else(|| session.mask.clone());
-        let dead = super::dead_sensors::dead_for_user(session, &tm, user);
-        let (models, keep) = match &dead {
-            Some(d) => {
-                notes.push(super::dead_sensors::note(session, user, d));
-                (tm.models.marginal(&d.keep), Some(d.keep.clone()))
-            }
-            None => (tm.models.clone(), None),
-        };
+        let marginal = super::dead_sensors::dead_for_user(session, &tm, user).map(|d| {
+            notes.push(super::dead_sensors::note(session, user, &d));
+            let m = tm.models.marginal(&d.keep);
+            (d.keep, m)
+        });
         Ok(Self {
-            models,
-            keep,
+            marginal,
             net,
             offset,
             profile: session.profile.clone(),
@@ -173,7 +168,11 @@ impl OnlineModels {
         let decoder =
             // The spec's latency bound, when one is set ([`Self::bounded`]),
             // forces decisions; without one the output equals the batch decoder's.
-            Decoder::new(&self.models, &self.net, DecodeConfig { ..self.spec.decode.clone() })?;
+            Decoder::new(
+                self.marginal.as_ref().map_or(&self.tm.models, |(_, m)| m),
+                &self.net,
+                DecodeConfig { ..self.spec.decode.clone() },
+            )?;
         let warming = self.spec.features.pad_baseline && !self.profile.pad_channels().is_empty();
         let features = if warming { None } else { Some(self.features(None, period)?) };
         Ok(OnlineRecognizer {
@@ -277,7 +276,7 @@ impl OnlineRecognizer<'_> {
                 t.apply_frame(&x, &mut y);
                 x = y;
             }
-            if let Some(keep) = &self.m.keep {
+            if let Some((keep, _)) = &self.m.marginal {
                 x = keep.iter().filter_map(|&k| x.get(k).copied()).collect();
             }
             for _ in 0..self.missing.pop_front().unwrap_or(0) {
