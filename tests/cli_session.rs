@@ -133,6 +133,62 @@ fn crossval_and_evaluate_against_other_tiers() {
     assert_eq!(file.stdout, one.stdout);
     let r = grasplab(&["evaluate", "--session", &path, "--models", "m", "--reference", &s(&eaf)]);
     assert!(!r.ok && r.stderr.contains("--demo"), "{}", r.stderr);
+
+    // A label sheet of every test recording, as a lab's spreadsheet holds
+    // them: grasp and release intervals only, in seconds, recordings named
+    // by their files.
+    let mut sheet = String::from("file,label,start,end\n");
+    for id in &session.split.test {
+        let d = session.demonstration(id).expect("test demonstration");
+        let clock = grasplab::formats::FrameClock::from_timestamps(d.timestamps.clone()).expect("a clock");
+        for seg in d.truth.as_deref().expect("truth").iter().filter(|x| x.label != "SIL" && x.label != "GARBAGE") {
+            let (a, b) = clock.segment_times(seg);
+            sheet.push_str(&format!("recordings/{id}.csv,{},{a:.6},{b:.6}\n", seg.label));
+        }
+    }
+    let sheet_path = dir.path().join("labels.csv");
+    std::fs::write(&sheet_path, sheet).expect("writes the sheet");
+    let r = grasplab(&["evaluate", "--session", &path, "--models", "m", "--reference", &s(&sheet_path)]);
+    assert!(r.ok, "{}", r.stderr);
+    assert_eq!(r.stdout, truth.stdout, "the sheet scores as the truth tier does");
+    // A demonstration the sheet does not name: refused, naming what it holds.
+    let r = grasplab(&["recognize", "--session", &path, "--models", "m", "--split", "all"]);
+    assert!(r.ok, "{}", r.stderr);
+    let r =
+        grasplab(&["evaluate", "--session", &path, "--models", "m", "--split", "all", "--reference", &s(&sheet_path)]);
+    assert!(!r.ok && r.stderr.contains("no row names demonstration") && r.stderr.contains(".csv"), "{}", r.stderr);
+    // One demonstration's tiers written as a sheet by `export tiers`.
+    let one_sheet = dir.path().join("one.csv");
+    let r = grasplab(&[
+        "export",
+        "tiers",
+        "--session",
+        &path,
+        "--demo",
+        &id,
+        "--format",
+        "sheet",
+        "--tier",
+        "truth",
+        "--out",
+        &s(&one_sheet),
+    ]);
+    assert!(r.ok, "{}", r.stderr);
+    let r = grasplab(&[
+        "evaluate",
+        "--session",
+        &path,
+        "--models",
+        "m",
+        "--demo",
+        &id,
+        "--reference",
+        &s(&one_sheet),
+        "--tier",
+        "truth",
+    ]);
+    assert!(r.ok, "{}", r.stderr);
+    assert_eq!(r.stdout, one.stdout);
 }
 
 #[test]

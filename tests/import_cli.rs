@@ -310,3 +310,55 @@ fn tiers_round_trip_through_the_cli() {
     let r = grasplab(&["import", "tiers", "--session", &s(&dir), "--demo", &d.id, &s(&after)]);
     assert!(!r.ok && r.stderr.contains("another recording") && r.stderr.contains("after.lab"), "{}", r.stderr);
 }
+
+#[test]
+fn a_label_sheet_sets_the_references_of_every_recording_it_names() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let dir = tmp.path().join("sess");
+    let session = session_in(&dir, 9);
+    let grasp_like = |x: &&grasplab::model::Segment| x.label != "SIL" && x.label != "GARBAGE";
+    // Tab-separated, times in milliseconds, two recordings by id and one by file.
+    let mut sheet = String::from("Recording\tAnnotation\tOnset (ms)\tOffset (ms)\n");
+    let named: Vec<&Demonstration> = session.demonstrations.iter().take(3).collect();
+    for (k, d) in named.iter().enumerate() {
+        let clock = grasplab::formats::FrameClock::from_timestamps(d.timestamps.clone()).expect("a clock");
+        let rec = if k == 0 { format!("C:\\lab\\{}.csv", d.id) } else { d.id.clone() };
+        for seg in d.truth.as_deref().expect("truth").iter().filter(grasp_like) {
+            let (a, b) = clock.segment_times(seg);
+            sheet.push_str(&format!("{rec}\t{}\t{:.3}\t{:.3}\n", seg.label, a * 1000.0, b * 1000.0));
+        }
+    }
+    let path = tmp.path().join("labels.tsv");
+    std::fs::write(&path, &sheet).expect("writes");
+    // A row naming a recording the session does not have: nothing is written.
+    let bad = tmp.path().join("bad.tsv");
+    std::fs::write(&bad, format!("{sheet}nobody_d9\tPoS\t0\t100\n")).expect("writes");
+    let before = snapshot(&dir);
+    let r = grasplab(&["import", "tiers", "--session", &s(&dir), &s(&bad)]);
+    assert!(!r.ok && r.stderr.contains("nobody_d9") && r.stderr.contains("nothing was imported"), "{}", r.stderr);
+    // A bad label in the last recording: nothing is written either.
+    let wrong = tmp.path().join("wrong.tsv");
+    std::fs::write(&wrong, format!("{sheet}{}\tmug\t0\t100\n", named[2].id)).expect("writes");
+    let r = grasplab(&["import", "tiers", "--session", &s(&dir), &s(&wrong)]);
+    assert!(!r.ok && r.stderr.contains("\"mug\"") && r.stderr.contains("nothing was imported"), "{}", r.stderr);
+    assert_eq!(snapshot(&dir), before);
+    let r = grasplab(&["import", "tiers", "--session", &s(&dir), &s(&path)]);
+    assert!(r.ok && r.stdout.contains("3 demonstrations labelled"), "{}\n{}", r.stdout, r.stderr);
+    let after = Session::load(&dir).expect("loads");
+    for d in &named {
+        let got = after.demonstration(&d.id).and_then(|x| x.reference.clone()).expect("reference set");
+        let want: Vec<_> = d
+            .truth
+            .as_deref()
+            .expect("truth")
+            .iter()
+            .filter(grasp_like)
+            .map(|x| (x.label.clone(), x.start, x.end))
+            .collect();
+        assert_eq!(got.iter().map(|x| (x.label.clone(), x.start, x.end)).collect::<Vec<_>>(), want, "{}", d.id);
+    }
+    assert!(after.demonstrations.iter().skip(3).all(|d| d.reference.is_none()));
+    // Without a sheet, the demonstration must be named.
+    let r = grasplab(&["import", "tiers", "--session", &s(&dir), &s(&tmp.path().join("x.lab"))]);
+    assert!(!r.ok && r.stderr.contains("--demo"), "{}", r.stderr);
+}

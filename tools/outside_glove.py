@@ -37,6 +37,7 @@ ap.add_argument("--classes", type=int, default=4, help="how many of the six obje
 ap.add_argument("--tasks", type=int, default=12, help="recordings per user")
 ap.add_argument("--no-dead", action="store_true", help="P3's pinkie FSR works")
 ap.add_argument("--grasps", type=int, default=3, help="grasps per recording (each with its release)")
+ap.add_argument("--rates", default="100,90,60,120", help="the four users' sampling rates in Hz, comma-separated")
 args = ap.parse_args()
 seed, out = args.seed, args.out
 R = random.Random(seed)
@@ -78,7 +79,8 @@ def smooth(a, b, u):  # minimum jerk
     u = min(max(u,0.0),1.0); s = u**3*(10-15*u+6*u*u)
     return [x+(y-x)*s for x,y in zip(a,b)]
 users = []
-rates = [100.0, 90.0, 60.0, 120.0]
+rates = [float(r) for r in args.rates.split(",")]
+if len(rates) != 4 or min(rates) <= 0: ap.error("--rates needs four positive rates")
 for k in range(4):
     users.append(dict(id=f"P{k+1}", off=[R.gauss(0,OFFSD) for _ in J], scale=R.uniform(0.85,1.15),
                       rate=rates[k], gaps=(k==1), dead=(4 if k==2 and not args.no_dead else None),

@@ -78,6 +78,17 @@ mod tests {
             lab.written.iter().map(|p| p.file_name().unwrap_or_default().to_string_lossy().into()).collect();
         assert_eq!(files, ["one.lab", "one.rec"]);
         assert!(export_tiers(&s, &demos, TierFormat::Lab, &dir.path().join("x.lab"), false).is_err());
+
+        // A label sheet: the same tiers, chosen and checked the same way;
+        // one written for another demonstration names no row of this one.
+        let sheets = export_tiers(&s, &demos, TierFormat::Sheet, &dir.path().join("sheets"), true).expect("sheets");
+        let back = TierFile::read(&s, d, &sheets.written[0]).expect("reads the sheet");
+        let names: Vec<&str> = back.tiers.iter().map(|t| t.name.as_str()).collect();
+        assert_eq!(names, ["hypothesis", "reference"]);
+        assert_eq!(back.tiers[back.chosen].name, "reference");
+        assert_eq!(Some(&back.checked(&s, d).expect("valid").0), d.reference.as_ref());
+        let e = TierFile::read(&s, d, &sheets.written[1]).expect_err("another recording's sheet");
+        assert!(format!("{e:#}").contains("no row names demonstration"), "{e:#}");
     }
 
     #[test]

@@ -23,8 +23,11 @@ use crate::ingest::csv::{
     Manifest, ReadObserver, SplitJoin, DEFAULT_JOIN_GAP_MS,
 };
 use crate::ingest::htk_export;
-use crate::ingest::tiers::{fit_reference, format_of, read_tier_file, write_demo_tiers, TierChoice, TierFormat};
-use anyhow::{anyhow, bail, Result};
+use crate::ingest::tiers::{
+    fit_reference, format_of, read_tier_file, sheet_unknown_recordings, single_tier, write_demo_tiers, TierChoice,
+    TierFormat,
+};
+use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use std::path::{Path, PathBuf};
 
@@ -280,6 +283,7 @@ impl From<TierFormatArg> for TierFormat {
             TierFormatArg::Eaf => TierFormat::Eaf,
             TierFormatArg::Textgrid => TierFormat::Textgrid,
             TierFormatArg::Lab => TierFormat::Lab,
+            TierFormatArg::Sheet => TierFormat::Sheet,
         }
     }
 }
@@ -293,6 +297,9 @@ pub enum TierFormatArg {
     Textgrid,
     /// HTK label file (one tier).
     Lab,
+    /// Timed label sheet (CSV or tab-separated: recording, label, start, end;
+    /// optionally tier).
+    Sheet,
 }
 
 /// `grasplab export tiers`.
@@ -323,17 +330,21 @@ pub struct ExportTiersArgs {
 /// `grasplab import tiers`.
 ///
 /// Reads the tier called NAME from FILE (the format from `--format` or the
-/// extension: .eaf, .TextGrid, .lab; a .lab file has one tier and NAME is not
+/// extension: .eaf, .TextGrid, .lab, or a label sheet .csv/.tsv/.txt; a .lab
+/// file and a sheet without a tier column have one tier and NAME is not
 /// looked up) and stores its segments as the demonstration's reference
-/// labels, replacing any. Every label must be a class of the session.
+/// labels, replacing any. Every label must be a class of the session. A
+/// label sheet names its recordings: without --demo, every demonstration it
+/// names gets its reference, all in one transaction (nothing is written when
+/// one of them fails).
 #[derive(Debug, Clone, Args)]
 pub struct ImportTiersArgs {
     /// The session folder.
     #[arg(long, value_name = "DIR")]
     pub session: PathBuf,
-    /// The demonstration.
+    /// The demonstration (needed unless FILE is a label sheet).
     #[arg(long, value_name = "ID")]
-    pub demo: String,
+    pub demo: Option<String>,
     /// The tier to read.
     #[arg(long, value_name = "NAME", default_value = "reference")]
     pub tier: String,
@@ -560,39 +571,83 @@ pub fn export_tiers(a: &ExportTiersArgs) -> Result<()> {
 
 /// Runs `import tiers`.
 pub fn import_tiers(a: &ImportTiersArgs) -> Result<()> {
-    let (mut session, i) = load_with_demo(&a.session, &a.demo)?;
     let file = show(&a.file);
-    let segments = {
-        let d = &session.demonstrations[i];
-        let format = format_of(&a.file, a.format.map(TierFormat::from))?;
+    let format = format_of(&a.file, a.format.map(TierFormat::from))?;
+    let mut session = Session::load(&a.session)?;
+    let ids: Vec<String> = match (&a.demo, format) {
+        (Some(id), _) => {
+            if session.demonstration(id).is_none() {
+                bail!(
+                    "{}: no demonstration {id:?} ({} demonstrations)",
+                    show(&a.session),
+                    session.demonstrations.len()
+                );
+            }
+            vec![id.clone()]
+        }
+        (None, TierFormat::Sheet) => {
+            let sheet = crate::formats::label_sheet::read_label_sheet_file(&a.file)?;
+            let unknown = sheet_unknown_recordings(&session, &sheet);
+            if !unknown.is_empty() {
+                bail!(
+                    "{file}: {} recording(s) named in the sheet are no demonstration of {} (a row names a \
+                     demonstration by its id or its file name): {}; nothing was imported",
+                    unknown.len(),
+                    show(&a.session),
+                    unknown.join(", ")
+                );
+            }
+            session
+                .demonstrations
+                .iter()
+                .filter(|d| sheet.rows.iter().any(|r| crate::formats::label_sheet::names_demo(&r.recording, &d.id)))
+                .map(|d| d.id.clone())
+                .collect()
+        }
+        (None, _) => bail!("--demo ID is needed: only a label sheet (.csv, .tsv, .txt) names its recordings"),
+    };
+    let mut refs: Vec<(String, Vec<crate::model::Segment>)> = Vec::with_capacity(ids.len());
+    for id in &ids {
+        let d = session.demonstration(id).ok_or_else(|| anyhow!("no demonstration {id:?}"))?;
         let tiers = read_tier_file(&session, d, &a.file, format)?;
         let names: Vec<String> = tiers.iter().map(|t| t.name.clone()).collect();
-        let found = if format == TierFormat::Lab {
+        let found = if single_tier(format, &tiers) {
             tiers.into_iter().next()
         } else {
             tiers.into_iter().find(|t| t.name == a.tier)
         };
         let found = found.ok_or_else(|| {
             anyhow!(
-                "{file}: no tier {:?} (it has: {})",
+                "{file}: no tier {:?} for {id} (it has: {})",
                 a.tier,
                 if names.is_empty() { "none".into() } else { names.join(", ") }
             )
         })?;
         if found.segments.is_empty() {
-            bail!("{file}: tier {:?} has no labelled segment", a.tier);
+            bail!("{file}: tier {:?} has no labelled segment for {id}; nothing was imported", a.tier);
         }
-        let (segments, notes) = fit_reference(&session, d, &found, &file)?;
+        let (segments, notes) =
+            fit_reference(&session, d, &found, &file).with_context(|| format!("{id}: nothing was imported"))?;
         for note in notes {
-            eprintln!("note: {note}");
+            eprintln!("note: {id}: {note}");
         }
-        segments
-    };
-    let n = segments.len();
-    session.demonstrations[i].reference = Some(segments);
+        refs.push((id.clone(), segments));
+    }
+    for (id, segs) in &refs {
+        if let Some(d) = session.demonstrations.iter_mut().find(|d| &d.id == id) {
+            d.reference = Some(segs.clone());
+        }
+    }
     session.validate()?;
-    Session::save_demonstration(&a.session, &session.demonstrations[i])?;
-    println!("set the reference labels of {} from tier {:?} of {file}: {n} segments", a.demo, a.tier);
+    let rows: Vec<(&str, Option<&[crate::model::Segment]>)> =
+        refs.iter().map(|(id, segs)| (id.as_str(), Some(segs.as_slice()))).collect();
+    Store::open(&a.session)?.set_references(&rows)?;
+    for (id, segs) in &refs {
+        println!("set the reference labels of {id} from {file}: {} segments", segs.len());
+    }
+    if refs.len() > 1 {
+        println!("{} demonstrations labelled from {file}", refs.len());
+    }
     Ok(())
 }
 

@@ -691,11 +691,14 @@ pub struct EvaluateArgs {
     pub json: bool,
     /// What to score against: `reference` (the reference labels, else the
     /// simulator's truth: the default), `truth`, `transcription` (untimed), or
-    /// a tier file (.eaf, .TextGrid, .lab; for one demonstration, see --demo)
-    /// or a folder of them named `<id>.eaf`, `<id>.TextGrid` or `<id>.lab`.
+    /// a tier file (.eaf, .TextGrid, .lab; for one demonstration, see --demo),
+    /// a folder of them named `<id>.eaf`, `<id>.TextGrid` or `<id>.lab`, or a
+    /// label sheet (.csv, .tsv, .txt: one row per labelled interval of any
+    /// recording, see `grasplab import tiers`).
     #[arg(long, value_name = "TIER|PATH", default_value = "reference")]
     pub reference: String,
-    /// The tier to read from EAF/TextGrid files given with --reference.
+    /// The tier to read from EAF/TextGrid files or a label sheet with a tier
+    /// column given with --reference.
     #[arg(long, value_name = "NAME", default_value = "reference")]
     pub tier: String,
     /// Only this demonstration.
@@ -737,6 +740,32 @@ fn references_for(
     if !path.exists() {
         bail!("--reference {choice}: not reference, truth, transcription, nor an existing file or folder");
     }
+    // A label sheet holds many recordings: read it once, take each one's rows.
+    if path.is_file() && format_of(&path, None).ok() == Some(TierFormat::Sheet) {
+        let sheet = crate::formats::label_sheet::read_label_sheet_file(&path)?;
+        if sheet.has_tiers && !sheet.tiers().iter().any(|t| t == tier) {
+            bail!(
+                "{}: no tier {tier:?} (it has: {}); choose one with --tier",
+                path.display(),
+                sheet.tiers().join(", ")
+            );
+        }
+        return demos
+            .iter()
+            .map(|d| {
+                let tiers = crate::ingest::tiers::sheet_tiers(session, d, &sheet)?;
+                let found =
+                    if sheet.has_tiers { tiers.into_iter().find(|t| t.name == tier) } else { tiers.into_iter().next() };
+                let found =
+                    found.with_context(|| format!("{}: no row of tier {tier:?} names {}", path.display(), d.id))?;
+                let (segs, notes) = fit_reference(session, d, &found, &path.display().to_string())?;
+                for note in notes {
+                    eprintln!("note: {}: {note}", d.id);
+                }
+                Ok(Some(segs))
+            })
+            .collect();
+    }
     let file_for = |d: &crate::data::Demonstration| -> Result<PathBuf> {
         if path.is_file() {
             if demos.len() != 1 {
@@ -759,7 +788,7 @@ fn references_for(
             let format = format_of(&file, None)?;
             let tiers = read_tier_file(session, d, &file, format)?;
             let names: Vec<String> = tiers.iter().map(|t| t.name.clone()).collect();
-            let found = if format == TierFormat::Lab {
+            let found = if crate::ingest::tiers::single_tier(format, &tiers) {
                 tiers.into_iter().next()
             } else {
                 tiers.into_iter().find(|t| t.name == tier)

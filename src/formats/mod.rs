@@ -1,6 +1,7 @@
 //! File formats shared with the field: HTK parameter files, label files and
 //! MLFs, HTK model definitions (MMF), SLF word networks, ELAN EAF and Praat TextGrid tiers;
-//! CSV recordings through a column mapping ([`csv_import`]); XDF files of LSL streams ([`xdf`]).
+//! CSV recordings through a column mapping ([`csv_import`]); timed label sheets (CSV/TSV,
+//! [`label_sheet`]); XDF files of LSL streams ([`xdf`]).
 //!
 //! HTK's semantics (the HTK Book) are the reference; the code is grasplab's
 //! own. Every reader comes as `read_*_str`/`read_*_bytes` (with a name for the
@@ -14,6 +15,7 @@ pub mod eaf;
 pub mod error;
 pub mod htk_label;
 pub mod htk_param;
+pub mod label_sheet;
 pub mod mmf;
 pub mod slf;
 pub mod textgrid;

@@ -11,6 +11,7 @@ use crate::data::timing::median_period;
 use crate::data::{Demonstration, DeviceProfile, Session};
 use crate::formats::eaf::{read_eaf_file, write_eaf_file};
 use crate::formats::htk_label::{read_lab_segments_file, segments_to_labels, write_lab_file};
+use crate::formats::label_sheet::{read_label_sheet_file, write_label_sheet_string, LabelSheet};
 use crate::formats::textgrid::{read_textgrid_file, write_textgrid_file};
 use crate::formats::{FrameClock, Tier};
 use crate::model::{ClassRole, Segment};
@@ -57,6 +58,9 @@ pub enum TierFormat {
     Textgrid,
     /// HTK label file (one tier).
     Lab,
+    /// A timed label sheet (CSV or tab-separated; [`crate::formats::label_sheet`]):
+    /// many recordings in one table, one tier per value of its tier column.
+    Sheet,
 }
 
 /// The frame period of a demonstration in HTK's 100 ns units: its median
@@ -106,6 +110,19 @@ pub fn write_demo_tiers(
             let labels = segments_to_labels(&tiers[0].segments, period_100ns(d, &session.profile)?, false)?;
             write_lab_file(out, &labels)?;
         }
+        TierFormat::Sheet => {
+            let clock = clock_of(d, &session.profile)?;
+            let rows: Vec<_> = tiers
+                .iter()
+                .flat_map(|t| {
+                    t.segments.iter().map(|g| {
+                        let (a, b) = clock.segment_times(g);
+                        (d.id.as_str(), t.name.as_str(), g.label.as_str(), a, b)
+                    })
+                })
+                .collect();
+            std::fs::write(out, write_label_sheet_string(&rows)?).map_err(|e| anyhow!("{}: {e}", show(out)))?;
+        }
     }
     Ok(tiers.into_iter().map(|t| t.name).collect())
 }
@@ -121,21 +138,74 @@ pub fn format_of(path: &Path, given: Option<TierFormat>) -> Result<TierFormat> {
         "eaf" => Ok(TierFormat::Eaf),
         "textgrid" => Ok(TierFormat::Textgrid),
         "lab" | "rec" => Ok(TierFormat::Lab),
-        _ => bail!("{}: cannot tell the tier format from the extension (.eaf, .TextGrid, .lab or .rec)", show(path)),
+        "csv" | "tsv" | "txt" => Ok(TierFormat::Sheet),
+        _ => bail!(
+            "{}: cannot tell the tier format from the extension (.eaf, .TextGrid, .lab or .rec, or a label sheet: \
+             .csv, .tsv, .txt)",
+            show(path)
+        ),
     }
 }
 
 /// The name [`read_tier_file`] gives the one tier of an HTK label file.
 pub const LAB_TIER: &str = "lab";
 
+/// The name [`read_tier_file`] gives the one tier of a label sheet without
+/// a tier column.
+pub const SHEET_TIER: &str = "sheet";
+
 /// Reads the tiers of a tier file, timed by demonstration `d`'s clock (an
-/// HTK label file gives one tier, named [`LAB_TIER`]).
+/// HTK label file gives one tier, named [`LAB_TIER`]; a label sheet the rows
+/// naming `d`, one tier per value of its tier column, or one named
+/// [`SHEET_TIER`] without one).
 pub fn read_tier_file(session: &Session, d: &Demonstration, path: &Path, format: TierFormat) -> Result<Vec<Tier>> {
     Ok(match format {
         TierFormat::Eaf => read_eaf_file(path, &clock_of(d, &session.profile)?)?,
         TierFormat::Textgrid => read_textgrid_file(path, &clock_of(d, &session.profile)?)?,
         TierFormat::Lab => vec![Tier::new(LAB_TIER, read_lab_segments_file(path, period_100ns(d, &session.profile)?)?)],
+        TierFormat::Sheet => sheet_tiers(session, d, &read_label_sheet_file(path)?)?,
     })
+}
+
+/// Whether a file of this format holds a single tier that is read whatever
+/// tier name was asked for (an HTK label file, a sheet without tiers).
+pub fn single_tier(format: TierFormat, tiers: &[Tier]) -> bool {
+    format == TierFormat::Lab || (format == TierFormat::Sheet && tiers.len() == 1 && tiers[0].name == SHEET_TIER)
+}
+
+/// The tiers a label sheet holds for demonstration `d`, timed by its clock;
+/// an error naming the recordings the sheet has when none of its rows names `d`.
+pub fn sheet_tiers(session: &Session, d: &Demonstration, sheet: &LabelSheet) -> Result<Vec<Tier>> {
+    let clock = clock_of(d, &session.profile)?;
+    let names = if sheet.has_tiers { sheet.tiers() } else { vec![SHEET_TIER.to_string()] };
+    let mut out = Vec::new();
+    for name in &names {
+        if let Some(t) = sheet.tier_for(&d.id, name, &clock)? {
+            out.push(Tier { name: name.clone(), ..t });
+        }
+    }
+    if out.is_empty() {
+        let recs = sheet.recordings();
+        let shown: Vec<&str> = recs.iter().take(8).copied().collect();
+        bail!(
+            "{}: no row names demonstration {} (a row names a recording by its id or its file; the sheet names {}{})",
+            sheet.name,
+            d.id,
+            shown.join(", "),
+            if recs.len() > shown.len() { format!(" and {} more", recs.len() - shown.len()) } else { String::new() }
+        );
+    }
+    Ok(out)
+}
+
+/// The recordings a label sheet names that are no demonstration of the
+/// session (by id or file name), in the sheet's order.
+pub fn sheet_unknown_recordings<'a>(session: &Session, sheet: &'a LabelSheet) -> Vec<&'a str> {
+    sheet
+        .recordings()
+        .into_iter()
+        .filter(|r| !session.demonstrations.iter().any(|d| crate::formats::label_sheet::names_demo(r, &d.id)))
+        .collect()
 }
 
 /// Checks a tier read from `file` can be demonstration `d`'s reference:
@@ -205,10 +275,11 @@ pub fn fit_reference(
 }
 
 /// The tier formats with a name for people and their file extension.
-pub const EXPORT_FORMATS: [(TierFormat, &str, &str); 3] = [
+pub const EXPORT_FORMATS: [(TierFormat, &str, &str); 4] = [
     (TierFormat::Eaf, "ELAN (.eaf)", "eaf"),
     (TierFormat::Textgrid, "Praat TextGrid", "TextGrid"),
     (TierFormat::Lab, "HTK label files (.lab/.rec)", "lab"),
+    (TierFormat::Sheet, "label sheet (.csv)", "csv"),
 ];
 
 /// The file extension of a format.

@@ -66,7 +66,7 @@ pub enum PathRequest {
     CsvFiles,
 }
 
-const TIER_EXTS: &[&str] = &["eaf", "TextGrid", "lab", "rec"];
+const TIER_EXTS: &[&str] = &["eaf", "TextGrid", "lab", "rec", "csv", "tsv", "txt"];
 const CSV_EXTS: &[&str] = &["csv", "txt", "tsv"];
 const JSON_EXTS: &[&str] = &["json"];
 
@@ -137,9 +137,10 @@ impl PathRequest {
         let dialog = rfd::FileDialog::new().set_title(self.title()).set_directory(start);
         match self {
             Self::Folder(_) | Self::ExportTiers { all: true, .. } => dialog.pick_folder().map(|p| vec![p]),
-            Self::File(_) => {
-                dialog.add_filter("tiers", &["eaf", "TextGrid", "textgrid", "lab", "rec"]).pick_file().map(|p| vec![p])
-            }
+            Self::File(_) => dialog
+                .add_filter("tiers", &["eaf", "TextGrid", "textgrid", "lab", "rec", "csv", "tsv", "txt"])
+                .pick_file()
+                .map(|p| vec![p]),
             Self::ExportTiers { all: false, suggested, format } => {
                 let ext = crate::ingest::tiers::extension(*format);
                 dialog.set_file_name(suggested).add_filter(ext, &[ext]).save_file().map(|p| vec![p])

@@ -463,6 +463,12 @@ impl Store {
         write::set_reference(self, demo, segments)
     }
 
+    /// Sets (or clears) the reference labels of several demonstrations in
+    /// one transaction: all of them are written, or none.
+    pub fn set_references(&self, refs: &[(&str, Option<&[Segment]>)]) -> DataResult<()> {
+        write::set_references(self, refs)
+    }
+
     /// Replaces the sensor mask.
     pub fn set_mask(&self, mask: &SensorMask) -> DataResult<()> {
         write::set_mask(self, mask)

@@ -604,23 +604,36 @@ pub(super) fn put_demonstration(store: &Store, demo: &Demonstration) -> DataResu
 
 /// [`Store::set_reference`].
 pub(super) fn set_reference(store: &Store, demo: &str, segments: Option<&[Segment]>) -> DataResult<()> {
+    set_references(store, &[(demo, segments)])
+}
+
+/// [`Store::set_references`]: every demonstration's reference in one
+/// transaction, so a failure on one leaves all of them as they were.
+pub(super) fn set_references(store: &Store, refs: &[(&str, Option<&[Segment]>)]) -> DataResult<()> {
     let path = store.path();
     let place = path.display().to_string();
-    let text = segments
-        .map(|s| serde_json::to_string(s))
-        .transpose()
-        .map_err(|e| DataError::invalid(&place, format!("the reference of {demo:?}: {e}")))?;
+    let texts = refs
+        .iter()
+        .map(|(demo, segments)| {
+            segments
+                .map(|s| serde_json::to_string(s))
+                .transpose()
+                .map_err(|e| DataError::invalid(&place, format!("the reference of {demo:?}: {e}")))
+        })
+        .collect::<DataResult<Vec<_>>>()?;
     store.write("writing reference labels", |tx| {
-        let frames = frames_of(tx, path, demo)?;
-        if let Some(s) = segments {
-            check_segments(s, frames)
-                .map_err(|e| DataError::invalid(&place, format!("the reference of {demo:?}: {e}")))?;
+        for ((demo, segments), text) in refs.iter().zip(&texts) {
+            let frames = frames_of(tx, path, demo)?;
+            if let Some(s) = segments {
+                check_segments(s, frames)
+                    .map_err(|e| DataError::invalid(&place, format!("the reference of {demo:?}: {e}")))?;
+            }
+            sql(
+                path,
+                "writing reference labels",
+                tx.execute("UPDATE demonstrations SET reference = ?2 WHERE id = ?1", params![demo, text]),
+            )?;
         }
-        sql(
-            path,
-            "writing reference labels",
-            tx.execute("UPDATE demonstrations SET reference = ?2 WHERE id = ?1", params![demo, text]),
-        )?;
         Ok(())
     })
 }
