@@ -348,49 +348,56 @@ impl<'a> Chain<'a> {
             }
         }
         let (mut scratch, mut ybuf, mut dense_out) = (Vec::new(), Vec::new(), Vec::new());
+        let s_tab = self.table.num_states();
         for t in (0..t_len).rev() {
+            let has_next = t + 1 < t_len;
+            // Row slices of β at t (written) and t + 1 (read), and of the
+            // output probabilities at t and t + 1: the same sums in the same
+            // order as indexing the whole arrays, without the index sums.
+            let (head, tail) = beta.split_at_mut((t + 1) * total);
+            let cur = &mut head[t * total..];
+            let next: &[f64] = if has_next { &tail[..total] } else { &[] };
+            let b_now = &self.b[t * s_tab..(t + 1) * s_tab];
+            let b_next: &[f64] = if has_next { &self.b[(t + 1) * s_tab..(t + 2) * s_tab] } else { &[] };
             let mut best = LZERO;
             for k in 0..k_len {
-                let tr = &self.trans[self.pos_u[k]];
+                let u = self.pos_u[k];
+                let tr = &self.trans[u];
                 let leave = bent[(t + 1) * ek + k + 1];
                 let off = self.cs_off[k];
-                if let (Some(lin), Some(log), true) = (&self.dense_lin[self.pos_u[k]], &tr.dense, t + 1 < t_len) {
+                let toff = self.table.offset(u);
+                let row = &mut cur[off..off + tr.n];
+                let (nxt, bn): (&[f64], &[f64]) =
+                    if has_next { (&next[off..off + tr.n], &b_next[toff..toff + tr.n]) } else { (&[], &[]) };
+                if let (Some(lin), Some(log), true) = (&self.dense_lin[u], &tr.dense, has_next) {
                     ybuf.clear();
-                    ybuf.extend((0..tr.n).map(|j| {
-                        let bj = beta[(t + 1) * total + off + j];
-                        if bj > LSMALL {
-                            self.bt(t + 1, k, j) + bj
-                        } else {
-                            LZERO
-                        }
-                    }));
+                    ybuf.extend(nxt.iter().zip(bn).map(|(&bj, &b)| if bj > LSMALL { b + bj } else { LZERO }));
                     dense_out.resize(tr.n, LZERO);
                     lse_rows(&ybuf, lin, log, &mut scratch, &mut dense_out);
                     for i in 0..tr.n {
                         let ex = if leave > LSMALL && tr.exit[i] > LSMALL { tr.exit[i] + leave } else { LZERO };
                         let s = log_add(ex, dense_out[i]);
-                        beta[t * total + off + i] = s;
+                        row[i] = s;
                         best = best.max(s);
                     }
                     continue;
                 }
-                for i in 0..tr.n {
+                for (i, slot) in row.iter_mut().enumerate() {
                     let mut s = if leave > LSMALL && tr.exit[i] > LSMALL { tr.exit[i] + leave } else { LZERO };
-                    if t + 1 < t_len {
+                    if has_next {
                         for &(j, la) in tr.succs(i) {
-                            let bj = beta[(t + 1) * total + off + j];
+                            let bj = nxt[j];
                             if bj > LSMALL {
-                                s = log_add(s, la + self.bt(t + 1, k, j) + bj);
+                                s = log_add(s, la + bn[j] + bj);
                             }
                         }
                     }
-                    beta[t * total + off + i] = s;
+                    *slot = s;
                     best = best.max(s);
                 }
             }
             if let Some(w) = beam {
-                let row = &mut beta[t * total..(t + 1) * total];
-                for v in row.iter_mut() {
+                for v in cur[..total].iter_mut() {
                     if *v < best - w {
                         *v = LZERO;
                     }
@@ -398,13 +405,17 @@ impl<'a> Chain<'a> {
             }
             // Entries at t, from the last position back (tees chain forwards).
             for k in (0..k_len).rev() {
-                let tr = &self.trans[self.pos_u[k]];
+                let u = self.pos_u[k];
+                let tr = &self.trans[u];
                 let off = self.cs_off[k];
+                let toff = self.table.offset(u);
+                let row = &cur[off..off + tr.n];
+                let bt = &b_now[toff..toff + tr.n];
                 let mut s = LZERO;
                 for j in 0..tr.n {
-                    let bj = beta[t * total + off + j];
+                    let bj = row[j];
                     if bj > LSMALL && tr.entry[j] > LSMALL {
-                        s = log_add(s, tr.entry[j] + self.bt(t, k, j) + bj);
+                        s = log_add(s, tr.entry[j] + bt[j] + bj);
                     }
                 }
                 let after = bent[t * ek + k + 1];
