@@ -362,3 +362,43 @@ fn a_label_sheet_sets_the_references_of_every_recording_it_names() {
     let r = grasplab(&["import", "tiers", "--session", &s(&dir), &s(&tmp.path().join("x.lab"))]);
     assert!(!r.ok && r.stderr.contains("--demo"), "{}", r.stderr);
 }
+
+/// A logger that stamps each packet of three samples when it arrives writes
+/// one time for the three: the import spreads them, says so, and the
+/// contacts still label the grasps where the truth has them.
+#[test]
+fn packet_stamped_rows_get_times_of_their_own() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let dir = tmp.path().join("sess");
+    let session = session_in(&dir, 5);
+    let d = &session.demonstrations[0];
+    let mut batched = d.clone();
+    let n = batched.timestamps.len();
+    for i in 0..n {
+        let last = (i - i % 3 + 2).min(n - 1);
+        batched.timestamps[i] = d.timestamps[last];
+    }
+    let csv = tmp.path().join("packets.csv");
+    std::fs::write(&csv, to_csv(&batched, &session.profile)).expect("written");
+    let mut args = import_csv("cyberglove18_tactile16", &dir, "NewUser", &[]);
+    for g in grasps_of(d) {
+        args.extend(["--label".into(), g]);
+    }
+    args.push(s(&csv));
+    let r = grasplab(&args);
+    assert!(r.ok, "{}", r.stderr);
+    assert!(r.stdout.contains("shared a timestamp") && r.stdout.contains("spread 10.00 ms apart"), "{}", r.stdout);
+    assert!(r.stdout.contains("median period 10.00 ms"), "{}", r.stdout);
+    let after = Session::load(&dir).expect("loads");
+    let new = after.demonstration("packets").expect("imported");
+    assert!(new.timestamps.windows(2).all(|w| w[1] > w[0]));
+    // Every frame is back at its own time, counted from the first sample,
+    // except in a packet with a skipped frame (the simulated capture skips
+    // one now and then), which the stamps cannot show: there within a period.
+    let mut exact = 0;
+    for (i, (a, b)) in new.timestamps.iter().zip(&d.timestamps).enumerate() {
+        assert!((a - b).abs() < 0.0101, "frame {i}: {a} vs {b}");
+        exact += usize::from((a - b).abs() < 1e-6);
+    }
+    assert!(exact * 100 >= new.timestamps.len() * 95, "{exact} of {} frames at their time", new.timestamps.len());
+}

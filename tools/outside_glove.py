@@ -37,6 +37,8 @@ ap.add_argument("--classes", type=int, default=4, help="how many of the six obje
 ap.add_argument("--tasks", type=int, default=12, help="recordings per user")
 ap.add_argument("--no-dead", action="store_true", help="P3's pinkie FSR works")
 ap.add_argument("--grasps", type=int, default=3, help="grasps per recording (each with its release)")
+ap.add_argument("--packet-stamps", type=int, default=1,
+                help="P2's logger stamps each packet of N rows with the last row's arrival time, to 1 ms")
 ap.add_argument("--rates", default="100,90,60,120", help="the four users' sampling rates in Hz, comma-separated")
 args = ap.parse_args()
 seed, out = args.seed, args.out
@@ -140,6 +142,10 @@ for u in users:
                 if u['dead'] == f: b = 0.0
                 fs.append(int(max(0,min(1023,round(b)))))
             rows.append([f"{clock0+t:.4f}"]+[f"{a:.5f}" for a in ang]+([] if NOFSR else fs))
+        if u['id'] == "P2" and args.packet_stamps > 1:
+            k = args.packet_stamps
+            for i in range(len(rows)):
+                rows[i][0] = f"{float(rows[min(i - i % k + k - 1, len(rows) - 1)][0]):.3f}"
         with open(f"{out}/rec/{demo}.csv","w") as fh:
             fh.write("timestamp,"+",".join(J+([] if NOFSR else FSR))+"\n")
             for r in rows: fh.write(",".join(map(str,r))+"\n")

@@ -232,9 +232,134 @@ impl GapReport {
     }
 }
 
+/// What [`spread_repeated`] did to a recording's timestamps.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Spread {
+    /// Runs of two or more frames that shared one timestamp.
+    pub runs: usize,
+    /// Frames in those runs.
+    pub frames: usize,
+    /// The longest run.
+    pub longest: usize,
+    /// The frame period the runs were spread at (seconds): the median over
+    /// runs of the time since the previous stamp per frame of the run.
+    pub period_s: f64,
+}
+
+impl Spread {
+    /// One line for an import report.
+    pub fn note(&self) -> String {
+        format!(
+            "{} frames in {} runs (up to {}) shared a timestamp (a logger stamping each packet of samples when it \
+             arrived): spread {:.2} ms apart, each run ending at its stamp, times counted from the first sample",
+            self.frames,
+            self.runs,
+            self.longest,
+            self.period_s * 1000.0
+        )
+    }
+}
+
+/// Gives frames that share a timestamp times of their own. A logger that
+/// stamps each USB or serial packet on arrival writes one time for the
+/// several samples in it (runs of 2-4 equal times at 100 Hz), and a clock of
+/// coarse resolution repeats a time now and then; the median step is then
+/// zero or a packet's length, gaps are misjudged, and times map to the wrong
+/// frames. Each run's frames are placed one typical period apart ending at
+/// the run's stamp (the last sample arrived with the packet), and never
+/// before the previous stamp, so a packet delivered after a pause keeps the
+/// pause. The typical period is the median over runs of the time since the
+/// previous stamp divided by the run's length (a median over frames). The
+/// first run has no previous stamp to bound it; once it is back-dated too,
+/// every time is moved so that the first frame keeps its time: times then
+/// count from the first sample as it was taken, not from the first packet's
+/// arrival (annotations of the recording count from its first sample). Returns `None` (and changes nothing) when no time repeats, or when
+/// every frame has the same time.
+pub fn spread_repeated(ts: &mut [f64]) -> Option<Spread> {
+    // Runs as (start, length).
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    let mut i = 0;
+    while i < ts.len() {
+        let mut j = i + 1;
+        while j < ts.len() && ts[j] == ts[i] {
+            j += 1;
+        }
+        runs.push((i, j - i));
+        i = j;
+    }
+    if runs.len() < 2 || runs.iter().all(|r| r.1 == 1) {
+        return None;
+    }
+    // The median over frames (each run's period counted once per frame of it).
+    let mut per: Vec<(f64, usize)> =
+        runs.windows(2).map(|w| ((ts[w[1].0] - ts[w[0].0]) / w[1].1 as f64, w[1].1)).filter(|p| p.0 > 0.0).collect();
+    per.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let half = per.iter().map(|p| p.1).sum::<usize>().div_ceil(2);
+    let mut seen = 0;
+    let period = per
+        .iter()
+        .find(|p| {
+            seen += p.1;
+            seen >= half
+        })?
+        .0;
+    let mut out = Spread { runs: 0, frames: 0, longest: 0, period_s: period };
+    let first = ts[0];
+    // Later runs first: each reads the stamp of the run before it, which
+    // spreading that run (its last frame keeps the stamp) does not change.
+    for r in (0..runs.len()).rev() {
+        let (start, k) = runs[r];
+        if k < 2 {
+            continue;
+        }
+        out.runs += 1;
+        out.frames += k;
+        out.longest = out.longest.max(k);
+        let stamp = ts[start];
+        let prev = (r > 0).then(|| ts[runs[r - 1].0 + runs[r - 1].1 - 1]);
+        for (m, t) in ts[start..start + k].iter_mut().enumerate() {
+            let back = (k - 1 - m) as f64;
+            let dated = stamp - back * period;
+            *t = match prev {
+                Some(p) => dated.max(p + (stamp - p) * (m + 1) as f64 / k as f64),
+                None => dated,
+            };
+        }
+    }
+    let shift = first - ts[0];
+    for t in ts.iter_mut() {
+        *t += shift;
+    }
+    Some(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn repeated_stamps_are_spread_within_their_packet_and_keep_a_pause() {
+        // Packets of 3 samples at 100 Hz stamped on arrival, a 0.5 s pause before the fourth.
+        let mut ts = vec![0.0, 0.0, 0.0, 0.03, 0.03, 0.03, 0.06, 0.06, 0.06, 0.56, 0.56, 0.56, 0.59];
+        let sp = spread_repeated(&mut ts).expect("repeats");
+        assert_eq!((sp.runs, sp.frames, sp.longest), (4, 12, 3));
+        assert!((sp.period_s - 0.01).abs() < 1e-12);
+        // Every packet ends at its stamp, 10 ms apart, the pause kept; then
+        // all 20 ms later, so the first frame keeps its time.
+        let want = [0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08, 0.56, 0.57, 0.58, 0.61];
+        for (i, (a, b)) in ts.iter().zip(&want).enumerate() {
+            assert!((a - b).abs() < 1e-9, "frame {i}: {a} vs {b}");
+        }
+        assert!(ts.windows(2).all(|w| w[1] > w[0]), "{ts:?}");
+        // The pause is still a pause.
+        assert!(gaps(&ts, &GapParams::default()).iter().any(|g| g.end_s - g.start_s > 0.4));
+        // Nothing repeats: nothing changes.
+        let mut plain = vec![0.0, 0.01, 0.02];
+        assert!(spread_repeated(&mut plain).is_none());
+        assert_eq!(plain, [0.0, 0.01, 0.02]);
+        let mut same = vec![1.0; 4];
+        assert!(spread_repeated(&mut same).is_none());
+    }
 
     #[test]
     fn median_of_steps_ignores_repeats() {

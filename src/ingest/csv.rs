@@ -465,6 +465,9 @@ fn build_import(
             if !repaired.is_empty() {
                 out.warnings.push(interpolation_warning(&name, &repaired));
             }
+            if let Some(spread) = crate::data::timing::spread_repeated(&mut rec.timestamps) {
+                out.notes.push(format!("{name}: {}", spread.note()));
+            }
             if median_period(&rec.timestamps).is_none() {
                 bail!(
                     "{name}: no time passes in the recording ({} row{}, all at the same time): it has no frame \

@@ -74,10 +74,17 @@ pub fn period_100ns(d: &Demonstration, profile: &DeviceProfile) -> Result<u32> {
     Ok(units as u32)
 }
 
-/// The clock of a demonstration's timestamps (the profile's period when
-/// there are fewer than two or they repeat a time).
+/// The clock of a demonstration's timestamps. Frames that share a time (a
+/// session imported before `import csv` spread them) get times of their own
+/// as at import ([`crate::data::timing::spread_repeated`]); the profile's
+/// period is used only with fewer than two frames or no time passing.
 pub fn clock_of(d: &Demonstration, profile: &DeviceProfile) -> Result<FrameClock> {
     FrameClock::from_timestamps(d.timestamps.clone())
+        .or_else(|| {
+            let mut ts = d.timestamps.clone();
+            crate::data::timing::spread_repeated(&mut ts)?;
+            FrameClock::from_timestamps(ts)
+        })
         .or_else(|| FrameClock::from_period(1.0 / profile.frame_rate_hz))
         .ok_or_else(|| anyhow!("the profile's frame rate {} Hz gives no clock", profile.frame_rate_hz))
 }
