@@ -142,10 +142,14 @@ impl Manifest {
             }
             for g in &e.grasps {
                 if inv.role_of(g) != Some(ClassRole::Grasp) {
+                    let same_but_case =
+                        inv.names_with_role(ClassRole::Grasp).into_iter().find(|c| c.eq_ignore_ascii_case(g) && c != g);
                     let hint = if inv.role_of(g).is_some() {
-                        " (list the grasps only: the release class is added after each)"
+                        " (list the grasps only: the release class is added after each)".to_string()
+                    } else if let Some(c) = same_but_case {
+                        format!(" (labels are case-sensitive: the session has {c:?})")
                     } else {
-                        ""
+                        String::new()
                     };
                     bail!(
                         "{}: label {g:?} is not a grasp of the session{hint} (its grasps are: {})",
@@ -156,6 +160,22 @@ impl Manifest {
             }
         }
         Ok(())
+    }
+}
+
+/// A manifest's file cell relative to its folder. A manifest written on
+/// Windows separates folders with `\`; where the cell as written names no
+/// file but the same path with `/` does, that one is meant.
+fn resolve(folder: &Path, cell: &str) -> std::path::PathBuf {
+    let literal = folder.join(cell);
+    if literal.exists() || !cell.contains('\\') {
+        return literal;
+    }
+    let slashed = folder.join(cell.replace('\\', "/"));
+    if slashed.exists() {
+        slashed
+    } else {
+        literal
     }
 }
 
@@ -197,7 +217,7 @@ fn parse_csv(path: &Path, text: &str) -> Result<Vec<ManifestEntry>> {
         let get = |key: &str| col.get(key).and_then(|&i| record.get(i));
         let file_text = non_empty(get("file")).ok_or_else(|| anyhow!("{origin}: the file cell is empty"))?;
         out.push(ManifestEntry {
-            file: folder.join(&file_text),
+            file: resolve(folder, &file_text),
             file_text,
             user: non_empty(get("user")),
             grasps: split_labels(get("transcription").unwrap_or("")),
@@ -235,7 +255,7 @@ fn parse_json(path: &Path, text: &str) -> Result<Vec<ManifestEntry>> {
             Transcription::List(l) => l.into_iter().map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect(),
         };
         out.push(ManifestEntry {
-            file: folder.join(&file_text),
+            file: resolve(folder, &file_text),
             file_text,
             user: non_empty(e.user.as_deref()),
             grasps,
@@ -317,6 +337,14 @@ mod tests {
         assert!(e.starts_with(&format!("{name}:2: label \"Mug\" is not a grasp")), "{e}");
         let e = err("file,user,transcription\na.csv,U1,PoS RLS\n");
         assert!(e.contains("list the grasps only"), "{e}");
+        let e = err("file,user,transcription\na.csv,U1,pos\n");
+        assert!(e.contains("labels are case-sensitive: the session has \"PoS\""), "{e}");
+        // Folders written with Windows' separator.
+        std::fs::create_dir_all(tmp.path().join("rec")).unwrap_or_else(|e| panic!("{e}"));
+        std::fs::write(tmp.path().join("rec/b.csv"), "t\n0\n").unwrap_or_else(|e| panic!("{e}"));
+        std::fs::write(&m, "file,user,transcription\nrec\\b.csv,U1,PoS\n").unwrap_or_else(|e| panic!("{e}"));
+        let ok = Manifest::load(&m, &s).unwrap_or_else(|e| panic!("{e:#}"));
+        assert_eq!(ok.entries[0].file, tmp.path().join("rec/b.csv"));
         let e = err("file,user\na.csv,U1\n");
         assert!(e.starts_with(&format!("{name}:1: no \"transcription\" column")), "{e}");
         let e = err("file,user,transcription,split\na.csv,U1,PoS,validation\n");
