@@ -48,7 +48,7 @@ pub fn file_menu_entries() -> Vec<MenuEntry> {
         action("Save as…", Some("Ctrl+Shift+S"), FileCommand::SaveAsDialog.into()),
         MenuEntry::Separator,
         action("Import CSV…", None, FileCommand::ShowImportDialog.into()),
-        action("Import tiers (EAF/TextGrid/HTK label)…", None, FileCommand::ImportTiersDialog.into()),
+        action("Import tiers (EAF/TextGrid/HTK label/label sheet)…", None, FileCommand::ImportTiersDialog.into()),
         action("Export tiers…", None, FileCommand::ShowExportDialog.into()),
         action("Record from LSL…", None, FileCommand::ShowRecordDialog.into()),
         MenuEntry::Separator,
@@ -144,7 +144,7 @@ mod tests {
                 "Save",
                 "Save as…",
                 "Import CSV…",
-                "Import tiers (EAF/TextGrid/HTK label)…",
+                "Import tiers (EAF/TextGrid/HTK label/label sheet)…",
                 "Export tiers…",
                 "Record from LSL…",
                 "Quit"
