@@ -115,19 +115,23 @@ fn crossval_and_evaluate_against_other_tiers() {
     let eaf = dir.path().join("t.eaf");
     let r = grasplab(&["export", "tiers", "--session", &path, "--demo", &id, "--format", "eaf", "--out", &s(&eaf)]);
     assert!(r.ok, "{}", r.stderr);
-    let file = grasplab(&[
-        "evaluate",
-        "--session",
-        &path,
-        "--models",
-        "m",
-        "--demo",
-        &id,
-        "--reference",
-        &s(&eaf),
-        "--tier",
-        "truth",
-    ]);
+    // One demonstration scored against the truth tier of a file.
+    let evaluate_one = |file: &std::path::Path| {
+        grasplab(&[
+            "evaluate",
+            "--session",
+            &path,
+            "--models",
+            "m",
+            "--demo",
+            &id,
+            "--reference",
+            &s(file),
+            "--tier",
+            "truth",
+        ])
+    };
+    let file = evaluate_one(&eaf);
     let one = grasplab(&["evaluate", "--session", &path, "--models", "m", "--demo", &id, "--reference", "truth"]);
     assert!(file.ok, "{}", file.stderr);
     assert_eq!(file.stdout, one.stdout);
@@ -174,19 +178,7 @@ fn crossval_and_evaluate_against_other_tiers() {
         &s(&one_sheet),
     ]);
     assert!(r.ok, "{}", r.stderr);
-    let r = grasplab(&[
-        "evaluate",
-        "--session",
-        &path,
-        "--models",
-        "m",
-        "--demo",
-        &id,
-        "--reference",
-        &s(&one_sheet),
-        "--tier",
-        "truth",
-    ]);
+    let r = evaluate_one(&one_sheet);
     assert!(r.ok, "{}", r.stderr);
     assert_eq!(r.stdout, one.stdout);
 }
