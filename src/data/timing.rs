@@ -241,8 +241,8 @@ pub struct Spread {
     pub frames: usize,
     /// The longest run.
     pub longest: usize,
-    /// The frame period the runs were spread at (seconds): the median over
-    /// runs of the time since the previous stamp per frame of the run.
+    /// The frame period the runs were spread at (seconds): the median, over
+    /// frames, of each run's time since the previous stamp per frame of it.
     pub period_s: f64,
 }
 
@@ -273,8 +273,9 @@ impl Spread {
 /// first run has no previous stamp to bound it; once it is back-dated too,
 /// every time is moved so that the first frame keeps its time: times then
 /// count from the first sample as it was taken, not from the first packet's
-/// arrival (annotations of the recording count from its first sample). Returns `None` (and changes nothing) when no time repeats, or when
-/// every frame has the same time.
+/// arrival (annotations of the recording count from its first sample).
+/// Returns `None` (and changes nothing) when no time repeats, or when every
+/// frame has the same time.
 pub fn spread_repeated(ts: &mut [f64]) -> Option<Spread> {
     // Runs as (start, length).
     let mut runs: Vec<(usize, usize)> = Vec::new();
@@ -305,8 +306,8 @@ pub fn spread_repeated(ts: &mut [f64]) -> Option<Spread> {
         .0;
     let mut out = Spread { runs: 0, frames: 0, longest: 0, period_s: period };
     let first = ts[0];
-    // Later runs first: each reads the stamp of the run before it, which
-    // spreading that run (its last frame keeps the stamp) does not change.
+    // Each run is bounded by the last stamp of the run before it: later runs
+    // first, so that stamp is read before its own run is spread.
     for r in (0..runs.len()).rev() {
         let (start, k) = runs[r];
         if k < 2 {
