@@ -358,6 +358,18 @@ fn a_label_sheet_sets_the_references_of_every_recording_it_names() {
         assert_eq!(got.iter().map(|x| (x.label.clone(), x.start, x.end)).collect::<Vec<_>>(), want, "{}", d.id);
     }
     assert!(after.demonstrations.iter().skip(3).all(|d| d.reference.is_none()));
+    // A sheet without a recording column (ELAN's export of one document)
+    // labels the one recording named with --demo.
+    let one = tmp.path().join("elan.txt");
+    std::fs::write(&one, "Tier\tBegin Time - ss.msec\tEnd Time - ss.msec\tAnnotation\ngrasps\t0.5\t1.0\tPoS\n")
+        .expect("writes");
+    let r = grasplab(&["import", "tiers", "--session", &s(&dir), &s(&one)]);
+    assert!(!r.ok && r.stderr.contains("no recording column") && r.stderr.contains("--demo"), "{}", r.stderr);
+    let last = &session.demonstrations[session.demonstrations.len() - 1];
+    let r = grasplab(&["import", "tiers", "--session", &s(&dir), "--demo", &last.id, "--tier", "grasps", &s(&one)]);
+    assert!(r.ok, "{}", r.stderr);
+    let got = Session::load(&dir).expect("loads").demonstration(&last.id).and_then(|x| x.reference.clone());
+    assert_eq!(got.map(|g| g.len()), Some(1));
     // Without a sheet, the demonstration must be named.
     let r = grasplab(&["import", "tiers", "--session", &s(&dir), &s(&tmp.path().join("x.lab"))]);
     assert!(!r.ok && r.stderr.contains("--demo"), "{}", r.stderr);

@@ -587,6 +587,12 @@ pub fn import_tiers(a: &ImportTiersArgs) -> Result<()> {
         }
         (None, TierFormat::Sheet) => {
             let sheet = crate::formats::label_sheet::read_label_sheet_file(&a.file)?;
+            if !sheet.has_recordings {
+                bail!(
+                    "{file}: the sheet has no recording column (file, demo, recording or trial), so it labels one \
+                     recording: give it with --demo ID"
+                );
+            }
             let unknown = sheet_unknown_recordings(&session, &sheet);
             if !unknown.is_empty() {
                 bail!(

@@ -743,6 +743,13 @@ fn references_for(
     // A label sheet holds many recordings: read it once, take each one's rows.
     if path.is_file() && format_of(&path, None).ok() == Some(TierFormat::Sheet) {
         let sheet = crate::formats::label_sheet::read_label_sheet_file(&path)?;
+        if !sheet.has_recordings && demos.len() != 1 {
+            bail!(
+                "{}: the sheet has no recording column (file, demo, recording or trial), so it labels one \
+                 recording: add --demo ID",
+                path.display()
+            );
+        }
         if sheet.has_tiers && !sheet.tiers().iter().any(|t| t == tier) {
             bail!(
                 "{}: no tier {tier:?} (it has: {}); choose one with --tier",

@@ -25,7 +25,9 @@
 //!   minutes and seconds.
 //! - A recording is named by its demonstration id or by its file: the file
 //!   name without folders and extension must be the demonstration id (as
-//!   `import csv` names demonstrations).
+//!   `import csv` names demonstrations). A sheet without a recording column
+//!   (ELAN exports one document per file) labels one recording, the one the
+//!   caller reads it for.
 //! - Rows whose label cell is empty are skipped (an unlabelled stretch);
 //!   intervals need not cover the whole recording.
 //!
@@ -62,6 +64,9 @@ pub struct LabelSheet {
     pub name: String,
     /// Whether the sheet has a tier column.
     pub has_tiers: bool,
+    /// Whether the sheet has a recording column; without one every row
+    /// belongs to the one recording it is read for.
+    pub has_recordings: bool,
     /// The rows, in file order.
     pub rows: Vec<SheetRow>,
 }
@@ -197,7 +202,7 @@ pub fn read_label_sheet_str(name: &str, text: &str) -> Result<LabelSheet> {
             )
         })
     };
-    let recording = need("recording", &RECORDING)?;
+    let recording = by_role.get("recording").map(|c| c.0);
     let label = need("label", &LABEL)?;
     let start_i = need("start", &START)?;
     let start = TimeCol { index: start_i, scale: by_role["start"].1 };
@@ -233,9 +238,9 @@ pub fn read_label_sheet_str(name: &str, text: &str) -> Result<LabelSheet> {
         if lab.is_empty() {
             continue;
         }
-        let rec = cell(recording);
-        if rec.is_empty() {
-            return Err(FormatError::text(name, line, col_of(recording), "the recording cell is empty"));
+        let rec = recording.map_or("", |i| cell(i));
+        if let (Some(i), true) = (recording, rec.is_empty()) {
+            return Err(FormatError::text(name, line, col_of(i), "the recording cell is empty"));
         }
         let time = |c: TimeCol| {
             parse_time(cell(c.index), c.scale).map_err(|e| FormatError::text(name, line, col_of(c.index), e))
@@ -264,7 +269,7 @@ pub fn read_label_sheet_str(name: &str, text: &str) -> Result<LabelSheet> {
             line,
         });
     }
-    Ok(LabelSheet { name: name.to_string(), has_tiers: tier.is_some(), rows })
+    Ok(LabelSheet { name: name.to_string(), has_tiers: tier.is_some(), has_recordings: recording.is_some(), rows })
 }
 
 /// Reads a label sheet file (UTF-8, with or without a byte-order mark).
@@ -295,9 +300,13 @@ impl LabelSheet {
         v
     }
 
-    /// The recordings the sheet names, in first-seen order.
+    /// The recordings the sheet names, in first-seen order (none without a
+    /// recording column).
     pub fn recordings(&self) -> Vec<&str> {
         let mut seen = Vec::new();
+        if !self.has_recordings {
+            return seen;
+        }
         for r in &self.rows {
             if !seen.contains(&r.recording.as_str()) {
                 seen.push(r.recording.as_str());
@@ -315,7 +324,10 @@ impl LabelSheet {
         let mut rows: Vec<&SheetRow> = self
             .rows
             .iter()
-            .filter(|r| names_demo(&r.recording, id) && (!self.has_tiers || r.tier.as_deref() == Some(tier)))
+            .filter(|r| {
+                (!self.has_recordings || names_demo(&r.recording, id))
+                    && (!self.has_tiers || r.tier.as_deref() == Some(tier))
+            })
             .collect();
         if rows.is_empty() {
             return Ok(None);
@@ -405,10 +417,12 @@ mod tests {
         let text = "Tier\tBegin Time - hh:mm:ss.ms\tBegin Time - ss.msec\tEnd Time - hh:mm:ss.ms\tEnd Time - ss.msec\tAnnotation\n\
                     grasps\t00:00:01.200\t1.200\t00:00:02.000\t2.000\tPoS\n\
                     notes\t00:00:00.100\t0.100\t00:00:00.300\t0.300\tPoS\n";
-        let s = read_label_sheet_str("e.txt", text);
-        // No recording column: ELAN exports one document per file.
-        let e = s.unwrap_err().to_string();
-        assert!(e.contains("e.txt:1:1: no recording column"), "{e}");
+        // No recording column (ELAN exports one document per file): every
+        // row is the recording the sheet is read for.
+        let one = read_label_sheet_str("e.txt", text).unwrap();
+        assert!(!one.has_recordings && one.recordings().is_empty());
+        let t = one.tier_for("any", "grasps", &clock()).unwrap().unwrap();
+        assert_eq!(t.segments, vec![Segment::new("PoS", 120, 199)]);
         let text = text
             .replace("Tier\t", "Tier\tFile\t")
             .replace("grasps\t", "grasps\td1\t")
