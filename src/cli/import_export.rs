@@ -185,9 +185,10 @@ pub struct ImportCsvArgs {
     /// entries whose user cell is empty).
     #[arg(long, value_name = "U", required_unless_present = "manifest")]
     pub user: Option<String>,
-    /// The grasps performed, in order; each is followed by RLS in the
-    /// transcription (`--label PoS --label Tip` gives PoS RLS Tip RLS).
-    #[arg(long = "label", value_name = "GRASP", conflicts_with = "manifest")]
+    /// The grasps performed, in order (repeat or comma-separate); each is
+    /// followed by RLS in the transcription (`--label PoS --label Tip` or
+    /// `--label PoS,Tip` gives PoS RLS Tip RLS).
+    #[arg(long = "label", value_name = "GRASP", value_delimiter = ',', conflicts_with = "manifest")]
     pub labels: Vec<String>,
     /// Transcribe the grasps without the release class (tasks without a
     /// release: reach and hold until the recording stops). Automatic when the

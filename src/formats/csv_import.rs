@@ -595,6 +595,46 @@ pub struct Recording {
     pub timestamps: Vec<f64>,
     /// Raw frames in the profile's channel order.
     pub raw: RawFrames,
+    /// The file's last row when it was left out: cut short, or cut inside a
+    /// number (a logger stopped while writing it).
+    pub cut_last_row: Option<CutRow>,
+}
+
+/// A last row [`read_csv_with`] left out.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CutRow {
+    /// Its line in the file (from 1).
+    pub line: u64,
+    /// The fields it has.
+    pub fields: usize,
+    /// Why it could not be read, as the error would have said.
+    pub reason: String,
+}
+
+/// Whether a row looks cut off while being written: fewer fields than
+/// `expected`, or a last field that is the start of a number but none
+/// (`-`, `2.5e`; `x` or `12,5` without the decimal comma are no start of one).
+fn cut_looking(record: &csv::StringRecord, expected: usize, comma_decimal: bool) -> bool {
+    if record.len() < expected {
+        return true;
+    }
+    let last = record.get(record.len().saturating_sub(1)).unwrap_or("");
+    let point = if comma_decimal { ',' } else { '.' };
+    let number_chars = last.chars().all(|c| c.is_ascii_digit() || c == point || matches!(c, '-' | '+' | 'e' | 'E'));
+    let last = if comma_decimal { last.replace(',', ".") } else { last.to_string() };
+    !last.is_empty() && number_chars && last.parse::<f64>().is_err()
+}
+
+/// Whether nothing but empty lines follows in `rdr` (it reads them).
+fn is_last_record<R: Read>(rdr: &mut csv::Reader<R>) -> bool {
+    let mut next = csv::StringRecord::new();
+    loop {
+        match rdr.read_record(&mut next) {
+            Ok(false) => return true,
+            Ok(true) if next.iter().all(str::is_empty) => continue,
+            Ok(true) | Err(_) => return false,
+        }
+    }
 }
 
 impl Recording {
@@ -818,6 +858,11 @@ pub fn read_csv_with<R: Read>(
     // The CSV line of each frame, kept only to place interpolation warnings.
     let mut lines: Vec<u64> = Vec::new();
     let mut record = csv::StringRecord::new();
+    let mut cut_last_row = None;
+    // A row has the header's fields, or at least as many as the mapping reads.
+    let read_fields =
+        cols.iter().flat_map(|c| c.terms.iter().map(|t| t.0)).chain([time_index]).max().map_or(0, |i| i + 1);
+    let expected_fields = h.map_or(read_fields, |h| h.len().max(read_fields));
     loop {
         match rdr.read_record(&mut record) {
             Ok(true) => {}
@@ -833,79 +878,99 @@ pub fn read_csv_with<R: Read>(
             rows_to_skip -= 1;
             continue;
         }
-        let cell = |index: usize, label: &str, allow_non_finite: bool| -> Result<f64> {
-            let text = record.get(index).ok_or_else(|| CsvImportError::Cell {
-                file: file.to_string(),
-                line,
-                column: label.to_string(),
-                reason: format!("missing: the row has {} fields", record.len()),
-            })?;
-            let text: std::borrow::Cow<'_, str> =
-                if comma_decimal { text.replace(',', ".").into() } else { text.into() };
-            parse_cell(&text, allow_non_finite).map_err(|reason| {
-                // `12,5`: most likely a spreadsheet's decimal comma.
-                let hint = !comma_decimal && text.contains(',') && text.replace(',', ".").parse::<f64>().is_ok();
-                CsvImportError::Cell {
+        let start = data.len();
+        let outcome = (|| -> Result<f64> {
+            let cell = |index: usize, label: &str, allow_non_finite: bool| -> Result<f64> {
+                let text = record.get(index).ok_or_else(|| CsvImportError::Cell {
                     file: file.to_string(),
                     line,
                     column: label.to_string(),
-                    reason: if hint {
-                        format!("{reason} (a decimal comma? the mapping's \"decimal\": \",\" reads it)")
-                    } else {
-                        reason
-                    },
-                }
-            })
-        };
-        let rel = clock.seconds(
-            record.get(time_index).unwrap_or(""),
-            || cell(time_index, &time_label, false),
-            |reason| CsvImportError::Cell { file: file.to_string(), line, column: time_label.clone(), reason },
-        )?;
-        if !rel.is_finite() {
-            return Err(CsvImportError::Cell {
-                file: file.to_string(),
-                line,
-                column: time_label.clone(),
-                reason: "the time overflows when converted to seconds".into(),
-            });
-        }
-        if let Some(&prev) = timestamps.last() {
-            if rel < prev {
+                    reason: format!("missing: the row has {} fields", record.len()),
+                })?;
+                let text: std::borrow::Cow<'_, str> =
+                    if comma_decimal { text.replace(',', ".").into() } else { text.into() };
+                parse_cell(&text, allow_non_finite).map_err(|reason| {
+                    // `12,5`: most likely a spreadsheet's decimal comma.
+                    let hint = !comma_decimal && text.contains(',') && text.replace(',', ".").parse::<f64>().is_ok();
+                    CsvImportError::Cell {
+                        file: file.to_string(),
+                        line,
+                        column: label.to_string(),
+                        reason: if hint {
+                            format!("{reason} (a decimal comma? the mapping's \"decimal\": \",\" reads it)")
+                        } else {
+                            reason
+                        },
+                    }
+                })
+            };
+            let rel = clock.seconds(
+                record.get(time_index).unwrap_or(""),
+                || cell(time_index, &time_label, false),
+                |reason| CsvImportError::Cell { file: file.to_string(), line, column: time_label.clone(), reason },
+            )?;
+            if !rel.is_finite() {
                 return Err(CsvImportError::Cell {
                     file: file.to_string(),
                     line,
                     column: time_label.clone(),
-                    reason: format!(
-                        "time goes backwards: {} s after the first row, the previous row was at {} s",
-                        rel, prev
-                    ),
+                    reason: "the time overflows when converted to seconds".into(),
                 });
             }
-        }
-        let start = data.len();
-        data.extend_from_slice(&rest);
-        for c in &cols {
-            let mut v = 0.0;
-            for (index, label, w) in &c.terms {
-                v += w * cell(*index, label, keep_non_finite)?;
+            if let Some(&prev) = timestamps.last() {
+                if rel < prev {
+                    return Err(CsvImportError::Cell {
+                        file: file.to_string(),
+                        line,
+                        column: time_label.clone(),
+                        reason: format!(
+                            "time goes backwards: {} s after the first row, the previous row was at {} s",
+                            rel, prev
+                        ),
+                    });
+                }
             }
-            let raw = c.factor * (c.scale * v + c.offset);
-            if !raw.is_finite() && keep_non_finite {
-                // Interpolated below, once the whole channel is known.
-                data[start + c.channel] = f64::NAN;
-                continue;
+            data.extend_from_slice(&rest);
+            for c in &cols {
+                let mut v = 0.0;
+                for (index, label, w) in &c.terms {
+                    v += w * cell(*index, label, keep_non_finite)?;
+                }
+                let raw = c.factor * (c.scale * v + c.offset);
+                if !raw.is_finite() && keep_non_finite {
+                    // Interpolated below, once the whole channel is known.
+                    data[start + c.channel] = f64::NAN;
+                    continue;
+                }
+                if !raw.is_finite() {
+                    return Err(CsvImportError::Cell {
+                        file: file.to_string(),
+                        line,
+                        column: c.label.clone(),
+                        reason: format!("{v} * {} + {} is not a finite number", c.scale, c.offset),
+                    });
+                }
+                data[start + c.channel] = raw;
             }
-            if !raw.is_finite() {
-                return Err(CsvImportError::Cell {
-                    file: file.to_string(),
-                    line,
-                    column: c.label.clone(),
-                    reason: format!("{v} * {} + {} is not a finite number", c.scale, c.offset),
-                });
+            Ok(rel)
+        })();
+        let rel = match outcome {
+            Ok(rel) => rel,
+            // A logger stopped while writing its last row (a cable pulled,
+            // Ctrl-C) leaves it short or cut inside a number: that row is
+            // left out with a note; anywhere else the error stands.
+            Err(e @ CsvImportError::Cell { .. })
+                if !timestamps.is_empty() && cut_looking(&record, expected_fields, comma_decimal) =>
+            {
+                data.truncate(start);
+                if !is_last_record(&mut rdr) {
+                    return Err(e);
+                }
+                cut_last_row = Some(CutRow { line, fields: record.len(), reason: e.to_string() });
+                break;
             }
-            data[start + c.channel] = raw;
-        }
+            Err(e) => return Err(e),
+        };
         timestamps.push(rel);
         if keep_non_finite {
             lines.push(line);
@@ -944,7 +1009,7 @@ pub fn read_csv_with<R: Read>(
             });
         }
     }
-    Ok((Recording { timestamps, raw }, repaired))
+    Ok((Recording { timestamps, raw, cut_last_row }, repaired))
 }
 
 /// A cell as a number: finite unless `allow_non_finite`, which also reads an
@@ -1068,7 +1133,7 @@ pub fn resample_within(
         timestamps.push(k as f64 / rate_hz);
     }
     let raw = RawFrames::new(nc, data).ok_or_else(|| err("resampled frames do not fit the channel count".into()))?;
-    Ok((Recording { timestamps, raw }, absent))
+    Ok((Recording { timestamps, raw, cut_last_row: rec.cut_last_row.clone() }, absent))
 }
 
 #[cfg(test)]
@@ -1106,6 +1171,27 @@ mod tests {
         assert_eq!(r.raw.get(0, tip), Some(0.0));
         assert_eq!(r.raw.get(1, tip), Some(4000.0));
         assert_eq!(r.raw.get(0, mm), Some(p.channels[mm].nominal_zero));
+    }
+
+    #[test]
+    fn a_last_row_cut_short_is_left_out_and_one_inside_is_refused() {
+        let m = mapping(BASIC);
+        let p = profile();
+        // Cut short, then cut inside a number, each followed by blank lines.
+        for (text, fields) in
+            [("t,p,a\n100,4095,10\n110,95,20\n120,9\n\n", 2), ("t,p,a\n100,4095,10\n110,95,20\n120,95,2e-\n", 3)]
+        {
+            let r = read_csv_str("x.csv", text, &m, &p).unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(r.timestamps, vec![0.0, 0.01]);
+            let cut = r.cut_last_row.expect("the last row left out");
+            assert_eq!((cut.line, cut.fields), (4, fields));
+            assert!(cut.reason.starts_with("x.csv:4: column a"), "{}", cut.reason);
+        }
+        // The same row anywhere else is an error.
+        let e = read_csv_str("x.csv", "t,p,a\n100,4095,10\n120,9\n130,95,20\n", &m, &p).unwrap_err().to_string();
+        assert!(e.starts_with("x.csv:3: column a: missing"), "{e}");
+        let whole = read_csv_str("x.csv", "t,p,a\n100,4095,10\n110,95,20\n", &m, &p).unwrap_or_else(|e| panic!("{e}"));
+        assert!(whole.cut_last_row.is_none());
     }
 
     #[test]
@@ -1372,7 +1458,7 @@ mod tests {
         for (v, want) in vals.iter().zip([0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0]) {
             assert!((v - want).abs() < 1e-9, "{vals:?}");
         }
-        let huge = Recording { timestamps: vec![0.0, 1e9], raw: r.raw.clone() };
+        let huge = Recording { timestamps: vec![0.0, 1e9], raw: r.raw.clone(), cut_last_row: None };
         assert!(resample(&huge, 100.0, "x").is_err());
     }
 }

@@ -465,6 +465,12 @@ fn build_import(
             if !repaired.is_empty() {
                 out.warnings.push(interpolation_warning(&name, &repaired));
             }
+            if let Some(cut) = &rec.cut_last_row {
+                out.warnings.push(format!(
+                    "{name}: the last row (line {}, {} fields) is left out: {} (a logger stopped while writing it?)",
+                    cut.line, cut.fields, cut.reason
+                ));
+            }
             if let Some(spread) = crate::data::timing::spread_repeated(&mut rec.timestamps) {
                 out.notes.push(format!("{name}: {}", spread.note()));
             }
