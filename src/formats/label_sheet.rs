@@ -188,37 +188,19 @@ pub fn read_label_sheet_str(name: &str, text: &str) -> Result<LabelSheet> {
         // ELAN writes a time in several formats side by side: the first wins.
         by_role.entry(role).or_insert((i, scale, h.to_string()));
     }
-    let need = |role: &str, names: &[&str]| -> Result<usize> {
-        by_role.get(role).map(|c| c.0).ok_or_else(|| {
-            FormatError::text(
-                name,
-                1,
-                1,
-                format!(
-                    "no {role} column (name one {}; the header has: {})",
-                    names.join(", "),
-                    headers.iter().collect::<Vec<_>>().join(", ")
-                ),
-            )
-        })
+    // "no end column (name one end, stop, ...; the header has: ...)".
+    let missing = |what: &str, names: &str| {
+        let has = headers.iter().collect::<Vec<_>>().join(", ");
+        FormatError::text(name, 1, 1, format!("no {what} column (name one {names}; the header has: {has})"))
     };
+    let col = |role: &str| by_role.get(role).map(|c| TimeCol { index: c.0, scale: c.1 });
     let recording = by_role.get("recording").map(|c| c.0);
-    let label = need("label", &LABEL)?;
-    let start_i = need("start", &START)?;
-    let start = TimeCol { index: start_i, scale: by_role["start"].1 };
-    let end = by_role.get("end").map(|c| TimeCol { index: c.0, scale: c.1 });
-    let duration = by_role.get("duration").map(|c| TimeCol { index: c.0, scale: c.1 });
+    let label = by_role.get("label").map(|c| c.0).ok_or_else(|| missing("label", &LABEL.join(", ")))?;
+    let start = col("start").ok_or_else(|| missing("start", &START.join(", ")))?;
+    let end = col("end");
+    let duration = col("duration");
     if end.is_none() && duration.is_none() {
-        return Err(FormatError::text(
-            name,
-            1,
-            1,
-            format!(
-                "no end or duration column (name one {} or duration; the header has: {})",
-                END.join(", "),
-                headers.iter().collect::<Vec<_>>().join(", ")
-            ),
-        ));
+        return Err(missing("end or duration", &format!("{} or duration", END.join(", "))));
     }
     let tier = by_role.get("tier").map(|c| c.0);
     // The 1-based column of a field, for messages.
@@ -249,7 +231,7 @@ pub fn read_label_sheet_str(name: &str, text: &str) -> Result<LabelSheet> {
         let end_s = match (end, duration) {
             (Some(e), _) => time(e)?,
             (None, Some(d)) => start_s + time(d)?,
-            (None, None) => unreachable!("checked above"),
+            (None, None) => return Err(missing("end or duration", "end or duration")),
         };
         if end_s <= start_s {
             let at = end.or(duration).map_or(1, |c| col_of(c.index));
