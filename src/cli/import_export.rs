@@ -24,8 +24,8 @@ use crate::ingest::csv::{
 };
 use crate::ingest::htk_export;
 use crate::ingest::tiers::{
-    fit_reference, format_of, read_tier_file, sheet_unknown_recordings, single_tier, write_demo_tiers, TierChoice,
-    TierFormat,
+    format_of, read_tier_file, reference_from_tiers, sheet_tiers, sheet_unknown_recordings, write_demo_tiers,
+    TierChoice, TierFormat,
 };
 use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
@@ -575,7 +575,12 @@ pub fn import_tiers(a: &ImportTiersArgs) -> Result<()> {
     let file = show(&a.file);
     let format = format_of(&a.file, a.format.map(TierFormat::from))?;
     let mut session = Session::load(&a.session)?;
-    let ids: Vec<String> = match (&a.demo, format) {
+    // A sheet is read once for all the recordings it names.
+    let sheet = match format {
+        TierFormat::Sheet => Some(crate::formats::label_sheet::read_label_sheet_file(&a.file)?),
+        _ => None,
+    };
+    let ids: Vec<String> = match (&a.demo, &sheet) {
         (Some(id), _) => {
             if session.demonstration(id).is_none() {
                 bail!(
@@ -586,15 +591,14 @@ pub fn import_tiers(a: &ImportTiersArgs) -> Result<()> {
             }
             vec![id.clone()]
         }
-        (None, TierFormat::Sheet) => {
-            let sheet = crate::formats::label_sheet::read_label_sheet_file(&a.file)?;
+        (None, Some(sheet)) => {
             if !sheet.has_recordings {
                 bail!(
                     "{file}: the sheet has no recording column (file, demo, recording or trial), so it labels one \
                      recording: give it with --demo ID"
                 );
             }
-            let unknown = sheet_unknown_recordings(&session, &sheet);
+            let unknown = sheet_unknown_recordings(&session, sheet);
             if !unknown.is_empty() {
                 bail!(
                     "{file}: {} recording(s) named in the sheet are no demonstration of {} (a row names a \
@@ -611,30 +615,17 @@ pub fn import_tiers(a: &ImportTiersArgs) -> Result<()> {
                 .map(|d| d.id.clone())
                 .collect()
         }
-        (None, _) => bail!("--demo ID is needed: only a label sheet (.csv, .tsv, .txt) names its recordings"),
+        (None, None) => bail!("--demo ID is needed: only a label sheet (.csv, .tsv, .txt) names its recordings"),
     };
     let mut refs: Vec<(String, Vec<crate::model::Segment>)> = Vec::with_capacity(ids.len());
     for id in &ids {
         let d = session.demonstration(id).ok_or_else(|| anyhow!("no demonstration {id:?}"))?;
-        let tiers = read_tier_file(&session, d, &a.file, format)?;
-        let names: Vec<String> = tiers.iter().map(|t| t.name.clone()).collect();
-        let found = if single_tier(format, &tiers) {
-            tiers.into_iter().next()
-        } else {
-            tiers.into_iter().find(|t| t.name == a.tier)
+        let tiers = match &sheet {
+            Some(sheet) => sheet_tiers(&session, d, sheet)?,
+            None => read_tier_file(&session, d, &a.file, format)?,
         };
-        let found = found.ok_or_else(|| {
-            anyhow!(
-                "{file}: no tier {:?} for {id} (it has: {})",
-                a.tier,
-                if names.is_empty() { "none".into() } else { names.join(", ") }
-            )
-        })?;
-        if found.segments.is_empty() {
-            bail!("{file}: tier {:?} has no labelled segment for {id}; nothing was imported", a.tier);
-        }
-        let (segments, notes) =
-            fit_reference(&session, d, &found, &file).with_context(|| format!("{id}: nothing was imported"))?;
+        let (segments, notes) = reference_from_tiers(&session, d, tiers, format, &a.tier, &file)
+            .with_context(|| format!("{id}: nothing was imported"))?;
         for note in notes {
             eprintln!("note: {id}: {note}");
         }

@@ -719,7 +719,7 @@ fn references_for(
     choice: &str,
     tier: &str,
 ) -> Result<Vec<Option<Vec<crate::model::Segment>>>> {
-    use crate::ingest::tiers::{fit_reference, format_of, read_tier_file, TierFormat};
+    use crate::ingest::tiers::{format_of, read_tier_file, reference_from_tiers, TierFormat};
     match choice {
         "reference" => return Ok(demos.iter().map(|d| pipeline::aligned_segments(d).map(<[_]>::to_vec)).collect()),
         "truth" => {
@@ -757,15 +757,12 @@ fn references_for(
                 sheet.tiers().join(", ")
             );
         }
+        let name = path.display().to_string();
         return demos
             .iter()
             .map(|d| {
                 let tiers = crate::ingest::tiers::sheet_tiers(session, d, &sheet)?;
-                let found =
-                    if sheet.has_tiers { tiers.into_iter().find(|t| t.name == tier) } else { tiers.into_iter().next() };
-                let found =
-                    found.with_context(|| format!("{}: no row of tier {tier:?} names {}", path.display(), d.id))?;
-                let (segs, notes) = fit_reference(session, d, &found, &path.display().to_string())?;
+                let (segs, notes) = reference_from_tiers(session, d, tiers, TierFormat::Sheet, tier, &name)?;
                 for note in notes {
                     eprintln!("note: {}: {note}", d.id);
                 }
@@ -794,15 +791,7 @@ fn references_for(
             let file = file_for(d)?;
             let format = format_of(&file, None)?;
             let tiers = read_tier_file(session, d, &file, format)?;
-            let names: Vec<String> = tiers.iter().map(|t| t.name.clone()).collect();
-            let found = if crate::ingest::tiers::single_tier(format, &tiers) {
-                tiers.into_iter().next()
-            } else {
-                tiers.into_iter().find(|t| t.name == tier)
-            };
-            let found = found
-                .with_context(|| format!("{}: no tier {tier:?} (it has: {})", file.display(), names.join(", ")))?;
-            let (segs, notes) = fit_reference(session, d, &found, &file.display().to_string())?;
+            let (segs, notes) = reference_from_tiers(session, d, tiers, format, tier, &file.display().to_string())?;
             for note in notes {
                 eprintln!("note: {note}");
             }

@@ -180,6 +180,31 @@ pub fn single_tier(format: TierFormat, tiers: &[Tier]) -> bool {
     format == TierFormat::Lab || (format == TierFormat::Sheet && tiers.len() == 1 && tiers[0].name == SHEET_TIER)
 }
 
+/// Demonstration `d`'s reference from the tiers of one file read in
+/// `format`: the tier named `name` (the only one, where the file holds a
+/// single tier: [`single_tier`]), checked by [`fit_reference`]. Returns its
+/// segments and notes; an error names the file and the tiers it has.
+pub fn reference_from_tiers(
+    session: &Session,
+    d: &Demonstration,
+    tiers: Vec<Tier>,
+    format: TierFormat,
+    name: &str,
+    file: &str,
+) -> Result<(Vec<Segment>, Vec<String>)> {
+    let names: Vec<String> = tiers.iter().map(|t| t.name.clone()).collect();
+    let found =
+        if single_tier(format, &tiers) { tiers.into_iter().next() } else { tiers.into_iter().find(|t| t.name == name) };
+    let found = found.ok_or_else(|| {
+        anyhow!(
+            "{file}: no tier {name:?} for {} (it has: {})",
+            d.id,
+            if names.is_empty() { "none".into() } else { names.join(", ") }
+        )
+    })?;
+    fit_reference(session, d, &found, file)
+}
+
 /// The tiers a label sheet holds for demonstration `d`, timed by its clock;
 /// an error naming the recordings the sheet has when none of its rows names `d`.
 pub fn sheet_tiers(session: &Session, d: &Demonstration, sheet: &LabelSheet) -> Result<Vec<Tier>> {
